@@ -1,0 +1,717 @@
+"""Report tables: pure functions of the stored results returning display DataFrames.
+
+Every table function takes the trials table (or a side table) and, optionally, what the run
+planned (an :class:`~reports.schema.Expected`, a :class:`~reports.schema.StudyPlan` or a plain
+``expected.json``-style dict). Cells are preformatted strings, so the renderers
+(:func:`to_markdown`, :func:`to_latex`, :func:`to_csv`, :func:`to_html`) only lay them out.
+
+Conventions:
+
+* a study without any rows gives a one-row table whose ``status`` says ``"no trials recorded"``;
+* a planned (or otherwise expected) cell without trials reads ``"missing"``, never dropped;
+  ``df.attrs["missing"]`` lists those cells as text;
+* success cells read ``"k/N [lo–hi%]"`` (Wilson 95%), with ``"(partial)"`` appended when fewer
+  trials than ``trials_per_cell`` were recorded;
+* ``df.attrs["title"]`` and ``df.attrs["notes"]`` carry a caption and footnotes.
+"""
+
+from __future__ import annotations
+
+import html
+import itertools
+import math
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from reports import paper
+from reports.schema import COLLECTORS, STUDIES, VARIANTS, Expected, ForceTrace, StudyPlan, format_value
+from reports.stats import format_success, success_summary
+
+NO_TRIALS = "no trials recorded"
+MISSING = "missing"
+NOT_IN_PAPER = "—"
+ALL_TASKS_ROW = "all tasks"
+
+PlanLike = Expected | StudyPlan | Mapping | None
+
+
+# --------------------------------------------------------------------------------------------
+# helpers
+# --------------------------------------------------------------------------------------------
+def resolve_plan(expected: PlanLike, study: str) -> StudyPlan:
+    """The :class:`StudyPlan` for ``study`` from any accepted form of ``expected``."""
+    if expected is None:
+        return StudyPlan()
+    if isinstance(expected, StudyPlan):
+        return expected
+    if isinstance(expected, Expected):
+        return expected.for_study(study)
+    return Expected.from_dict(expected).for_study(study)
+
+
+def variant_key(v: str) -> tuple[int, str]:
+    return (VARIANTS.index(v), "") if v in VARIANTS else (len(VARIANTS), v)
+
+
+def collector_key(c: str) -> tuple[int, str]:
+    pc = paper.paper_collector(c)
+    return (COLLECTORS.index(pc), c) if pc in COLLECTORS else (len(COLLECTORS), c)
+
+
+def _ordered(observed: Iterable[str], planned: Sequence[str], key: Callable | None = None) -> list[str]:
+    """Planned names in plan order, then recorded-but-unplanned ones (sorted by ``key``)."""
+    planned = list(dict.fromkeys(planned))
+    extra = sorted(set(observed) - set(planned), key=key)
+    if not planned:
+        return extra
+    return planned + extra
+
+
+def _finish(
+    df: pd.DataFrame, title: str, notes: Sequence[str] = (), missing: Sequence[str] = (), empty: bool = False
+) -> pd.DataFrame:
+    df = df.reset_index(drop=True)
+    df.attrs["title"] = title
+    df.attrs["notes"] = list(notes)
+    df.attrs["missing"] = list(missing)
+    df.attrs["empty"] = empty
+    return df
+
+
+def status_table(title: str, message: str = NO_TRIALS, notes: Sequence[str] = ()) -> pd.DataFrame:
+    """A one-row table standing in for one that has no data."""
+    return _finish(pd.DataFrame({"status": [message]}), title, notes, empty=True)
+
+
+def _cell(k: int, n: int, planned: int | None) -> str:
+    s = format_success(k, n)
+    if planned and n < planned:
+        s += " (partial)"
+    return s
+
+
+def _fmt(x: float, spec: str = ".1f", none: str = "—") -> str:
+    return none if x is None or (isinstance(x, float) and math.isnan(x)) else format(x, spec)
+
+
+def _study(trials: pd.DataFrame, study: str) -> pd.DataFrame:
+    return trials[trials["study"] == study]
+
+
+def _group_keys(rows: pd.DataFrame, candidates: Sequence[str], planned: Mapping[str, Sequence[str]]):
+    """Extra row keys among ``candidates`` that vary (in the data or the plan), with their values."""
+    keys, values = [], []
+    for c in candidates:
+        vals = _ordered(rows[c].unique(), planned.get(c, ()), key=collector_key if c == "collector" else None)
+        if len(vals) > 1:
+            keys.append(c)
+            values.append(vals)
+    return keys, values
+
+
+def _counts(rows: pd.DataFrame, by: list[str]) -> dict[tuple, tuple[int, int]]:
+    s = success_summary(rows, by)
+    return {
+        tuple(getattr(r, c) for c in by): (int(r.trials), int(r.successes)) for r in s.itertuples(index=False)
+    }
+
+
+# --------------------------------------------------------------------------------------------
+# policy inference: tasks × variants, ours beside the paper's
+# --------------------------------------------------------------------------------------------
+def inference_success_table(trials: pd.DataFrame, expected: PlanLike = None) -> pd.DataFrame:
+    """Policy success per task × variant (study ``"policy"``), ours beside the paper's k/20."""
+    title = "Policy inference success (successes/trials, Wilson 95% interval)"
+    plan = resolve_plan(expected, "policy")
+    rows = _study(trials, "policy")
+    if rows.empty:
+        return status_table(title)
+    keys, key_values = _group_keys(rows, ("collector", "hand"), {"collector": plan.collectors})
+    tasks = _ordered(rows["task"].unique(), plan.tasks, key=paper.task_order_key)
+    variants = _ordered(rows["variant"].unique(), plan.variants, key=variant_key)
+    counts = _counts(rows, [*keys, "task", "variant"])
+    out, missing = [], []
+    for combo in itertools.product(*key_values) if keys else [()]:
+        kin = (
+            "collector" not in keys or paper.paper_collector(combo[keys.index("collector")]) == "kinesthetic"
+        )
+        pooled = {v: [0, 0, 0] for v in variants}  # ours k, ours n, paper k over tasks with both
+        for task in tasks:
+            rec = dict(zip(keys, combo))
+            rec["task"] = task
+            for v in variants:
+                pk = paper.paper_policy(task, v) if kin else None
+                if (*combo, task, v) in counts:
+                    n, k = counts[(*combo, task, v)]
+                    rec[f"{v}: ours"] = _cell(k, n, plan.trials_per_cell)
+                    pooled[v][0] += k
+                    pooled[v][1] += n
+                    if pk is not None:
+                        pooled[v][2] += pk
+                else:
+                    rec[f"{v}: ours"] = MISSING
+                    missing.append(
+                        "policy: "
+                        + ", ".join(
+                            f"{c}={x}" for c, x in [*zip(keys, combo), ("task", task), ("variant", v)]
+                        )
+                    )
+                rec[f"{v}: paper"] = f"{pk}/{paper.POLICY_TRIALS}" if pk is not None else NOT_IN_PAPER
+            out.append(rec)
+        rec = dict(zip(keys, combo))
+        rec["task"] = ALL_TASKS_ROW
+        for v in variants:
+            k, n, _ = pooled[v]
+            rec[f"{v}: ours"] = format_success(k, n) if n else MISSING
+            n_paper_tasks = (
+                sum(1 for t in tasks if (*combo, t, v) in counts and paper.paper_policy(t, v) is not None)
+                if kin
+                else 0
+            )
+            rec[f"{v}: paper"] = (
+                f"{pooled[v][2]}/{paper.POLICY_TRIALS * n_paper_tasks}" if n_paper_tasks else NOT_IN_PAPER
+            )
+        out.append(rec)
+    notes = [
+        f"paper: {paper.SOURCE}, XHand, {paper.POLICY_TRIALS} trials per cell, policies trained on "
+        "kinesthetic demonstrations; '—' = not reported",
+        f"'{ALL_TASKS_ROW}' pools the recorded tasks; its paper cell pools the paper's numbers over "
+        "the same tasks",
+        f"hand(s): {', '.join(sorted(rows['hand'].unique()))}; "
+        f"collector(s): {', '.join(sorted(rows['collector'].unique()))}",
+    ]
+    return _finish(pd.DataFrame(out), title, notes, missing)
+
+
+# --------------------------------------------------------------------------------------------
+# demonstration collection
+# --------------------------------------------------------------------------------------------
+def collection_success_table(trials: pd.DataFrame, expected: PlanLike = None) -> pd.DataFrame:
+    """Successful demos / attempts per task × collector, ours beside the paper's k/20."""
+    title = "Demonstration collection success (successful demos/attempts, Wilson 95% interval)"
+    plan = resolve_plan(expected, "collection")
+    rows = _study(trials, "collection")
+    if rows.empty:
+        return status_table(title)
+    keys, key_values = _group_keys(rows, ("hand",), {})
+    tasks = _ordered(rows["task"].unique(), plan.tasks, key=paper.task_order_key)
+    collectors = _ordered(rows["collector"].unique(), plan.collectors, key=collector_key)
+    counts = _counts(rows, [*keys, "task", "collector"])
+    out, missing = [], []
+    for combo in itertools.product(*key_values) if keys else [()]:
+        pooled = {c: [0, 0, 0, 0] for c in collectors}
+        for task in tasks:
+            rec = dict(zip(keys, combo))
+            rec["task"] = task
+            for c in collectors:
+                pk = paper.paper_collection(task, c)
+                if (*combo, task, c) in counts:
+                    n, k = counts[(*combo, task, c)]
+                    rec[f"{c}: ours"] = _cell(k, n, plan.trials_per_cell)
+                    pooled[c][0] += k
+                    pooled[c][1] += n
+                    if pk is not None:
+                        pooled[c][2] += pk
+                        pooled[c][3] += 1
+                else:
+                    rec[f"{c}: ours"] = MISSING
+                    missing.append(
+                        "collection: "
+                        + ", ".join(
+                            f"{a}={b}" for a, b in [*zip(keys, combo), ("task", task), ("collector", c)]
+                        )
+                    )
+                rec[f"{c}: paper"] = f"{pk}/{paper.COLLECTION_TRIALS}" if pk is not None else NOT_IN_PAPER
+            out.append(rec)
+        rec = dict(zip(keys, combo))
+        rec["task"] = ALL_TASKS_ROW
+        for c in collectors:
+            k, n, pk, pt = pooled[c]
+            rec[f"{c}: ours"] = format_success(k, n) if n else MISSING
+            rec[f"{c}: paper"] = f"{pk}/{paper.COLLECTION_TRIALS * pt}" if pt else NOT_IN_PAPER
+        out.append(rec)
+    notes = [
+        f"paper: {paper.SOURCE}, Inspire hand, {paper.COLLECTION_TRIALS} attempts per cell; "
+        "'—' = not reported",
+        f"hand(s): {', '.join(sorted(rows['hand'].unique()))}",
+    ]
+    return _finish(pd.DataFrame(out), title, notes, missing)
+
+
+def _kin_teleop(collectors: Sequence[str]) -> tuple[str | None, str | None]:
+    kin = next((c for c in collectors if paper.paper_collector(c) == "kinesthetic"), None)
+    tel = next((c for c in collectors if paper.paper_collector(c) == "teleop"), None)
+    return kin, tel
+
+
+def collection_time_table(trials: pd.DataFrame, expected: PlanLike = None) -> pd.DataFrame:
+    """Median / mean time per successful demo per task × collector, and the kinesthetic/teleop
+    time ratio beside the paper's."""
+    title = "Time per successful demonstration (s) and kinesthetic/teleop time ratio"
+    plan = resolve_plan(expected, "collection")
+    rows = _study(trials, "collection")
+    if rows.empty:
+        return status_table(title)
+    tasks = _ordered(rows["task"].unique(), plan.tasks, key=paper.task_order_key)
+    collectors = _ordered(rows["collector"].unique(), plan.collectors, key=collector_key)
+    summ = success_summary(rows, ["task", "collector"])
+    look = {(r.task, r.collector): r for r in summ.itertuples(index=False)}
+    kin, tel = _kin_teleop(collectors)
+    out, missing = [], []
+    for task in [*tasks, ALL_TASKS_ROW]:
+        rec = {"task": task}
+        stats = {}
+        for c in collectors:
+            if task == ALL_TASKS_ROW:
+                sub = rows[(rows["collector"] == c) & rows["success"]]["duration_s"].dropna()
+                med, mean, nok = (sub.median(), sub.mean(), len(sub)) if len(sub) else (math.nan, math.nan, 0)
+                present = bool(len(rows[rows["collector"] == c]))
+            else:
+                r = look.get((task, c))
+                present = r is not None
+                med, mean, nok = (
+                    (r.median_duration_s, r.mean_duration_s, r.successes) if r else (None, None, 0)
+                )
+            stats[c] = (med, mean)
+            if not present:
+                rec[f"{c}: median s"] = rec[f"{c}: mean s"] = MISSING
+                rec[f"{c}: demos"] = MISSING
+                if task != ALL_TASKS_ROW:
+                    missing.append(f"collection time: task={task}, collector={c}")
+            else:
+                rec[f"{c}: median s"] = _fmt(med)
+                rec[f"{c}: mean s"] = _fmt(mean)
+                rec[f"{c}: demos"] = str(int(nok))
+        if kin and tel:
+            (kmed, kmean), (tmed, tmean) = stats[kin], stats[tel]
+            rec["ratio of means (ours)"] = _ratio(kmean, tmean)
+            rec["ratio of medians (ours)"] = _ratio(kmed, tmed)
+        pr = paper.paper_time_ratio(task)
+        rec["ratio (paper)"] = pr.label() if pr else NOT_IN_PAPER
+        out.append(rec)
+    notes = [
+        "times are over successful demonstrations only ('demos' = how many); '—' = no successful demo",
+        f"ratio = {kin or 'kinesthetic'} time / {tel or 'teleop'} time; paper ({paper.SOURCE}) gives no "
+        "absolute times: "
+        + "; ".join(f"{t}: {r.note} ({r.label()})" for t, r in paper.COLLECTION_TIME_RATIO.items()),
+    ]
+    return _finish(pd.DataFrame(out), title, notes, missing)
+
+
+def _ratio(a, b) -> str:
+    if (
+        a is None
+        or b is None
+        or (isinstance(a, float) and math.isnan(a))
+        or (isinstance(b, float) and math.isnan(b))
+        or b == 0
+    ):
+        return NOT_IN_PAPER
+    return f"{a / b:.2f}"
+
+
+# --------------------------------------------------------------------------------------------
+# policies trained on teleop vs kinesthetic demonstrations
+# --------------------------------------------------------------------------------------------
+def teleop_vs_kinesthetic_table(trials: pd.DataFrame, expected: PlanLike = None) -> pd.DataFrame:
+    """Policy success per task × training-data collector (study ``"teleop_vs_kinesthetic"``)."""
+    title = "Policy success by training-data collector (successes/trials, Wilson 95% interval)"
+    plan = resolve_plan(expected, "teleop_vs_kinesthetic")
+    rows = _study(trials, "teleop_vs_kinesthetic")
+    if rows.empty:
+        return status_table(title)
+    keys, key_values = _group_keys(rows, ("variant", "hand"), {"variant": plan.variants})
+    tasks = _ordered(rows["task"].unique(), plan.tasks, key=paper.task_order_key)
+    collectors = _ordered(rows["collector"].unique(), plan.collectors, key=collector_key)
+    counts = _counts(rows, [*keys, "task", "collector"])
+    out, missing = [], []
+    for combo in itertools.product(*key_values) if keys else [()]:
+        pooled = {c: [0, 0] for c in collectors}
+        for task in tasks:
+            rec = dict(zip(keys, combo))
+            rec["task"] = task
+            for c in collectors:
+                if (*combo, task, c) in counts:
+                    n, k = counts[(*combo, task, c)]
+                    rec[c] = _cell(k, n, plan.trials_per_cell)
+                    pooled[c][0] += k
+                    pooled[c][1] += n
+                else:
+                    rec[c] = MISSING
+                    missing.append(
+                        "teleop_vs_kinesthetic: "
+                        + ", ".join(
+                            f"{a}={b}" for a, b in [*zip(keys, combo), ("task", task), ("collector", c)]
+                        )
+                    )
+            out.append(rec)
+        rec = dict(zip(keys, combo))
+        rec["task"] = ALL_TASKS_ROW
+        for c in collectors:
+            k, n = pooled[c]
+            rec[c] = format_success(k, n) if n else MISSING
+        out.append(rec)
+    notes = [
+        "columns: the collector whose demonstrations trained the evaluated policy",
+        f"variant(s): {', '.join(sorted(set(rows['variant']) - {''}) or ['(none)'])}; "
+        f"hand(s): {', '.join(sorted(rows['hand'].unique()))}",
+    ]
+    return _finish(pd.DataFrame(out), title, notes, missing)
+
+
+# --------------------------------------------------------------------------------------------
+# failure reasons
+# --------------------------------------------------------------------------------------------
+def condition_label(study: str, collector: str, variant: str, param: str = "", value="") -> str:
+    """What distinguishes a trial's group within its study, as one short label."""
+    if study == "collection":
+        return collector
+    if study == "policy":
+        return variant if collector in ("", "kinesthetic") else f"{variant} ({collector})"
+    if study == "teleop_vs_kinesthetic":
+        return collector if variant in ("", "full") else f"{collector}/{variant}"
+    base = "/".join(x for x in (collector, variant) if x)
+    return f"{param}={format_value(value)}" + (f" ({base})" if base else "")
+
+
+def with_condition(trials: pd.DataFrame) -> pd.DataFrame:
+    df = trials.copy()
+    df["condition"] = [
+        condition_label(s, c, v, p, x)
+        for s, c, v, p, x in zip(df["study"], df["collector"], df["variant"], df["param"], df["value"])
+    ]
+    return df
+
+
+def failure_table(trials: pd.DataFrame) -> pd.DataFrame:
+    """Failure counts per study / task / condition (collector or variant) / reason."""
+    title = "Failure reasons (count of failed trials per group)"
+    if trials.empty:
+        return status_table(title)
+    df = with_condition(trials)
+    df["failure_reason"] = df["failure_reason"].where(df["failure_reason"] != "", "unspecified")
+    keys = ["study", "task", "condition"]
+    size = df.groupby(keys).size().rename("trials")
+    fails = df[~df["success"]]
+    if fails.empty:
+        return status_table(title, "no failures recorded")
+    counts = fails.groupby([*keys, "failure_reason"]).size().rename("count").reset_index()
+    counts = counts.join(size, on=keys)
+    counts["share of trials"] = [f"{100 * c / n:.0f}%" for c, n in zip(counts["count"], counts["trials"])]
+    counts["_s"] = counts["study"].map(STUDIES.index)
+    counts["_t"] = counts["task"].map(lambda t: paper.ALL_TASKS.index(t) if t in paper.ALL_TASKS else 99)
+    first = df.drop_duplicates("condition").set_index("condition")
+    cond_order = sorted(
+        first.index,
+        key=lambda c: (first.at[c, "param"], _value_sort_key(format_value(first.at[c, "value"])), c),
+    )
+    counts["_c"] = counts["condition"].map({c: i for i, c in enumerate(cond_order)})
+    counts = counts.sort_values(
+        ["_s", "_t", "task", "_c", "count", "failure_reason"], ascending=[True, True, True, True, False, True]
+    )
+    counts = counts.drop(columns=["_s", "_t", "_c"])
+    counts["count"] = counts["count"].astype(str)
+    counts["trials"] = counts["trials"].astype(str)
+    notes = [
+        "condition: collector for collection, variant for policy, training collector for "
+        "teleop_vs_kinesthetic, param=value for sweeps; 'unspecified' = failure without a reason"
+    ]
+    return _finish(counts, title, notes)
+
+
+def failure_counts(trials: pd.DataFrame) -> pd.DataFrame:
+    """Failed trials per (study, condition) × reason — the data of the stacked-bar figure."""
+    df = with_condition(trials[~trials["success"]])
+    if df.empty:
+        return pd.DataFrame()
+    df["failure_reason"] = df["failure_reason"].where(df["failure_reason"] != "", "unspecified")
+    df["group"] = df["study"] + ": " + df["condition"]
+    counts = df.groupby(["group", "failure_reason"]).size().unstack(fill_value=0)
+    first = df.drop_duplicates("group").set_index("group")
+    order = sorted(
+        counts.index,
+        key=lambda g: (
+            STUDIES.index(first.at[g, "study"]),
+            first.at[g, "param"],
+            _value_sort_key(format_value(first.at[g, "value"])),
+            g,
+        ),
+    )
+    return counts.loc[order]
+
+
+# --------------------------------------------------------------------------------------------
+# inpainting quality
+# --------------------------------------------------------------------------------------------
+_METRICS = (
+    ("psnr_masked", "PSNR masked (dB)", ".2f"),
+    ("ssim_masked", "SSIM masked", ".3f"),
+    ("psnr_full", "PSNR full (dB)", ".2f"),
+    ("ssim_full", "SSIM full", ".3f"),
+    ("mask_iou", "mask IoU", ".3f"),
+)
+
+
+def inpainting_table(quality: pd.DataFrame | None) -> pd.DataFrame:
+    """Image quality per segmenter × inpainter × view, mean over tasks."""
+    title = "Occlusion inpainting quality per inpainter and view (mean over tasks)"
+    if quality is None or quality.empty:
+        return status_table(title, "no inpainting results recorded")
+    g = quality.groupby(["segmenter", "inpainter", "view"], sort=True)
+    agg = g.agg(
+        **{m: (m, "mean") for m, _, _ in _METRICS}, tasks=("task", "nunique"), frames=("frames", "sum")
+    )
+    agg = agg.reset_index()
+    out = agg[["segmenter", "inpainter", "view"]].copy()
+    for m, label, spec in _METRICS:
+        out[label] = [_fmt(x, spec) for x in agg[m]]
+    out["tasks"] = agg["tasks"].astype(str)
+    out["frames"] = agg["frames"].astype(str)
+    return _finish(
+        out, title, ["PSNR/SSIM against the unoccluded render; 'masked' = inside the occlusion mask"]
+    )
+
+
+def inpainting_per_task_table(quality: pd.DataFrame | None, expected: PlanLike = None) -> pd.DataFrame:
+    """Image quality per task × segmenter × inpainter × view; planned tasks without rows read missing."""
+    title = "Occlusion inpainting quality per task"
+    if quality is None or quality.empty:
+        return status_table(title, "no inpainting results recorded")
+    plan = resolve_plan(expected, "inpainting")
+    tasks = _ordered(quality["task"].unique(), plan.tasks, key=paper.task_order_key)
+    recs, missing = [], []
+    for task in tasks:
+        sub = quality[quality["task"] == task].sort_values(["segmenter", "inpainter", "view"])
+        if sub.empty:
+            recs.append(
+                {
+                    "task": task,
+                    "segmenter": MISSING,
+                    "inpainter": MISSING,
+                    "view": MISSING,
+                    **{label: MISSING for _, label, _ in _METRICS},
+                    "frames": MISSING,
+                }
+            )
+            missing.append(f"inpainting: task={task}")
+            continue
+        for r in sub.itertuples(index=False):
+            recs.append(
+                {
+                    "task": task,
+                    "segmenter": r.segmenter,
+                    "inpainter": r.inpainter,
+                    "view": r.view,
+                    **{label: _fmt(getattr(r, m), spec) for m, label, spec in _METRICS},
+                    "frames": str(r.frames),
+                }
+            )
+    return _finish(pd.DataFrame(recs), title, missing=missing)
+
+
+# --------------------------------------------------------------------------------------------
+# sweeps
+# --------------------------------------------------------------------------------------------
+def _value_sort_key(v: str):
+    try:
+        return (0, float(v), "")
+    except ValueError:
+        return (1, 0.0, v)
+
+
+def sweep_summary(trials: pd.DataFrame) -> pd.DataFrame:
+    """Numeric sweep summary: param, condition, value (text), trials, successes, rate, CI, times."""
+    rows = _study(trials, "sweep")
+    if rows.empty:
+        return pd.DataFrame()
+    df = rows.copy()
+    df["value_text"] = [format_value(v) for v in df["value"]]
+    df["condition"] = [
+        "/".join(x for x in (c, v) if x) or "—" for c, v in zip(df["collector"], df["variant"])
+    ]
+    s = success_summary(df, ["param", "condition", "value_text"])
+    s["_k"] = s["value_text"].map(_value_sort_key)
+    return s.sort_values(["param", "condition", "_k"]).drop(columns="_k").reset_index(drop=True)
+
+
+def sweep_table(trials: pd.DataFrame, expected: PlanLike = None) -> pd.DataFrame:
+    """Success rate and median time of successful trials per swept parameter value (all tasks)."""
+    title = "Parameter sweeps: success and time per parameter value (pooled over tasks)"
+    plan = resolve_plan(expected, "sweep")
+    s = sweep_summary(trials)
+    if s.empty:
+        return status_table(title)
+    recs, missing = [], []
+    params = _ordered(s["param"].unique(), list(plan.params))
+    for p in params:
+        sp = s[s["param"] == p]
+        conditions = list(sp["condition"].unique()) or ["—"]
+        for cond in conditions:
+            sc = sp[sp["condition"] == cond]
+            look = {r.value_text: r for r in sc.itertuples(index=False)}
+            values = list(dict.fromkeys([*plan.params.get(p, ()), *look]))
+            values.sort(key=_value_sort_key)
+            for v in values:
+                r = look.get(v)
+                if r is None:
+                    recs.append(
+                        {
+                            "param": p,
+                            "condition": cond,
+                            "value": v,
+                            "success": MISSING,
+                            "rate": MISSING,
+                            "median time s": MISSING,
+                            "mean time s": MISSING,
+                        }
+                    )
+                    missing.append(f"sweep: param={p}, condition={cond}, value={v}")
+                    continue
+                recs.append(
+                    {
+                        "param": p,
+                        "condition": cond,
+                        "value": v,
+                        "success": _cell(r.successes, r.trials, plan.trials_per_cell),
+                        "rate": f"{100 * r.rate:.0f}%",
+                        "median time s": _fmt(r.median_duration_s),
+                        "mean time s": _fmt(r.mean_duration_s),
+                    }
+                )
+    notes = [
+        "times over successful trials only; condition = collector/variant of the swept trials",
+        f"tasks: {', '.join(sorted(_study(trials, 'sweep')['task'].unique(), key=paper.task_order_key))}",
+    ]
+    return _finish(pd.DataFrame(recs), title, notes, missing)
+
+
+# --------------------------------------------------------------------------------------------
+# force tracking (from the force traces)
+# --------------------------------------------------------------------------------------------
+def force_tracking_table(traces: Sequence[ForceTrace]) -> pd.DataFrame:
+    """RMS error between predicted and sensed fingertip force per task × variant."""
+    title = "Force tracking: RMS error between predicted and sensed force (N)"
+    if not traces:
+        return status_table(title, "no force traces recorded")
+    groups: dict[tuple[str, str], list[ForceTrace]] = {}
+    for tr in traces:
+        groups.setdefault((tr.task, tr.variant), []).append(tr)
+    recs = []
+    for task, variant in sorted(groups, key=lambda k: (paper.task_order_key(k[0]), variant_key(k[1]))):
+        trs = groups[(task, variant)]
+        err = np.concatenate([tr.predicted - tr.sensed for tr in trs])
+        sensed = np.concatenate([tr.sensed for tr in trs])
+        recs.append(
+            {
+                "task": task,
+                "variant": variant,
+                "traces": str(len(trs)),
+                "thumb RMSE N": _fmt(
+                    float(np.sqrt(np.mean(err[:, 0] ** 2))) if len(err) else math.nan, ".2f"
+                ),
+                "all fingers RMSE N": _fmt(float(np.sqrt(np.mean(err**2))) if len(err) else math.nan, ".2f"),
+                "mean sensed thumb N": _fmt(
+                    float(np.mean(np.abs(sensed[:, 0]))) if len(err) else math.nan, ".2f"
+                ),
+            }
+        )
+    return _finish(pd.DataFrame(recs), title, ["errors pooled over every time step of every trace (seed)"])
+
+
+# --------------------------------------------------------------------------------------------
+# renderers
+# --------------------------------------------------------------------------------------------
+def _text(x) -> str:
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return ""
+    return str(x)
+
+
+def to_markdown(df: pd.DataFrame) -> str:
+    """GitHub-flavoured Markdown table (no dependency on ``tabulate``)."""
+    cols = [str(c) for c in df.columns]
+
+    def esc(s: str) -> str:
+        return s.replace("|", r"\|").replace("\n", " ")
+
+    lines = ["| " + " | ".join(esc(c) for c in cols) + " |", "|" + "|".join("---" for _ in cols) + "|"]
+    for row in df.itertuples(index=False):
+        lines.append("| " + " | ".join(esc(_text(x)) for x in row) + " |")
+    return "\n".join(lines)
+
+
+_LATEX_SPECIAL = {
+    "\\": r"\textbackslash{}",
+    "&": r"\&",
+    "%": r"\%",
+    "$": r"\$",
+    "#": r"\#",
+    "_": r"\_",
+    "{": r"\{",
+    "}": r"\}",
+    "~": r"\textasciitilde{}",
+    "^": r"\textasciicircum{}",
+    "–": "--",
+    "—": "---",
+    "≈": r"$\approx$",
+    "<": r"$<$",
+    ">": r"$>$",
+    "×": r"$\times$",
+    "†": r"\dag{}",
+}
+
+
+def latex_escape(s) -> str:
+    return "".join(_LATEX_SPECIAL.get(ch, ch) for ch in _text(s))
+
+
+def to_latex(df: pd.DataFrame, caption: str | None = None, label: str | None = None) -> str:
+    """A booktabs ``table`` environment with every cell escaped (underscores become ``\\_``)."""
+    caption = df.attrs.get("title") if caption is None else caption
+    spec = "l" * len(df.columns)
+    lines = [r"\begin{table}[htbp]", r"\centering", r"\small"]
+    if caption:
+        lines.append(r"\caption{" + latex_escape(caption) + "}")
+    if label:
+        lines.append(r"\label{" + label + "}")
+    lines += [
+        r"\begin{tabular}{" + spec + "}",
+        r"\toprule",
+        " & ".join(latex_escape(c) for c in df.columns) + r" \\",
+        r"\midrule",
+    ]
+    for row in df.itertuples(index=False):
+        lines.append(" & ".join(latex_escape(x) for x in row) + r" \\")
+    lines += [r"\bottomrule", r"\end{tabular}"]
+    for note in df.attrs.get("notes", []):
+        lines.append(r"\par\footnotesize " + latex_escape(note))
+    lines.append(r"\end{table}")
+    return "\n".join(lines) + "\n"
+
+
+def to_csv(df: pd.DataFrame, path: str | Path | None = None) -> str:
+    """CSV text of the table (also written to ``path`` when given)."""
+    text = df.to_csv(index=False)
+    if path is not None:
+        Path(path).write_text(text)
+    return text
+
+
+def to_html(df: pd.DataFrame) -> str:
+    """A plain ``<table>``; cells reading "missing" get class ``missing``."""
+    head = "".join(f"<th>{html.escape(str(c))}</th>" for c in df.columns)
+    body = []
+    for row in df.itertuples(index=False):
+        cells = []
+        for x in row:
+            t = _text(x)
+            cls = ' class="missing"' if t == MISSING else ""
+            cells.append(f"<td{cls}>{html.escape(t)}</td>")
+        body.append("<tr>" + "".join(cells) + "</tr>")
+    return f"<table>\n<thead><tr>{head}</tr></thead>\n<tbody>\n" + "\n".join(body) + "\n</tbody>\n</table>"
+
+
+RENDERERS = {"md": to_markdown, "tex": to_latex, "csv": to_csv, "html": to_html}
