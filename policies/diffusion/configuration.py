@@ -1,0 +1,177 @@
+"""`DiffusionConfig`: every hyper-parameter of the Diffusion Policy, plus named presets as data.
+
+Presets (``PRESETS``) are plain dicts of overrides on top of the dataclass defaults, so a run's
+configuration is always ``DiffusionConfig(**PRESETS[name], **overrides)`` and is saved, as a dict,
+inside every checkpoint:
+
+* ``tiny``  - for tests: a network that trains a step in milliseconds on one CPU core;
+* ``quick`` - down dims (64, 128, 256), small ResNet, 96x128 frames: CPU-friendly benchmark runs;
+* ``paper`` - down dims (256, 512, 1024), ResNet-18 with GroupNorm, 240x320 frames, obs horizon 2,
+  chunk 16, 100 DDPM training steps, 16 DDIM inference steps (KineDex / Diffusion Policy).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Any
+
+IMAGE_ENCODERS = ("resnet18", "resnet_small")
+# (channels per stage, BasicBlocks per stage) of each image encoder kind
+RESNET_LAYOUTS: dict[str, tuple[tuple[int, ...], tuple[int, ...]]] = {
+    "resnet18": ((64, 128, 256, 512), (2, 2, 2, 2)),
+    "resnet_small": ((16, 32, 64, 128), (1, 1, 1, 1)),
+}
+
+
+@dataclass(frozen=True)
+class DiffusionConfig:
+    # horizons (DP convention: obs window ends at the current step t; the action chunk starts at t)
+    obs_horizon: int = 2
+    action_horizon: int = 16  # chunk length
+    n_action_steps: int = 8  # actions executed per chunk when no temporal ensembling is used
+    # diffusion
+    num_train_timesteps: int = 100  # DDPM
+    num_inference_steps: int = 16  # DDIM
+    beta_schedule: str = "squaredcos_cap_v2"
+    clip_sample: bool = True
+    clip_sample_range: float = 1.0
+    # conditional 1-D U-Net
+    down_dims: tuple[int, ...] = (256, 512, 1024)
+    kernel_size: int = 5
+    n_groups: int = 8
+    diffusion_step_embed_dim: int = 128
+    # vision
+    cameras: tuple[str, ...] = ("front", "wrist")
+    image_encoder: str = "resnet18"  # "resnet18" | "resnet_small"
+    image_channels: tuple[int, ...] | None = None  # override of the kind's stage widths
+    image_blocks: tuple[int, ...] | None = None  # override of the kind's blocks per stage
+    image_shape: tuple[int, int] = (240, 320)  # (H, W) the encoder sees; frames are resized to it
+    spatial_softmax_keypoints: int = 32
+    image_feature_dim: int = 64  # per camera and frame
+    # touch
+    use_tactile: bool = True
+    n_fingers: int = 5
+    n_taxels: int = 120
+    taxel_channels: int = 3
+    tactile_channels: tuple[int, ...] = (32, 64, 64)  # 1-D conv widths, shared over fingers
+    tactile_finger_dim: int = 32  # per-finger feature F
+    tactile_hidden_dim: int = 256
+    tactile_embed_dim: int = 64
+    # proprioception (concatenated in this order) and action, both read from the data
+    proprio_keys: tuple[str, ...] = ("ee_pose", "hand_qpos")
+    action_dim: int | None = None
+    proprio_dim: int | None = None
+    # optimisation
+    lr: float = 1e-4
+    betas: tuple[float, float] = (0.95, 0.999)
+    weight_decay: float = 1e-6
+    batch_size: int = 64
+    lr_scheduler: str = "cosine"  # "cosine" (linear warm-up, cosine decay to 0) | "constant" (warm-up only)
+    warmup_steps: int = 500
+    num_epochs: int = 100
+    max_steps: int | None = None  # overrides num_epochs when set
+    grad_clip_norm: float | None = None
+    # EMA (Diffusion Policy's EMAModel power schedule)
+    use_ema: bool = True
+    ema_power: float = 0.75
+    ema_inv_gamma: float = 1.0
+    ema_min_decay: float = 0.0
+    ema_max_decay: float = 0.9999
+    ema_update_after_step: int = 0
+    preset: str = field(default="custom", compare=False)
+
+    def __post_init__(self) -> None:
+        if self.image_encoder not in IMAGE_ENCODERS:
+            raise ValueError(f"image_encoder must be one of {IMAGE_ENCODERS}, got {self.image_encoder!r}")
+        if not 1 <= self.num_inference_steps <= self.num_train_timesteps:
+            raise ValueError("need 1 <= num_inference_steps <= num_train_timesteps")
+        if self.lr_scheduler not in ("cosine", "constant"):
+            raise ValueError(f"lr_scheduler must be 'cosine' or 'constant', got {self.lr_scheduler!r}")
+        if not 1 <= self.n_action_steps <= self.action_horizon:
+            raise ValueError("need 1 <= n_action_steps <= action_horizon")
+
+    # --- derived -------------------------------------------------------------------------------
+    @property
+    def resnet_layout(self) -> tuple[tuple[int, ...], tuple[int, ...]]:
+        channels, blocks = RESNET_LAYOUTS[self.image_encoder]
+        return tuple(self.image_channels or channels), tuple(self.image_blocks or blocks)
+
+    @property
+    def image_keys(self) -> tuple[str, ...]:
+        return tuple(f"{cam}_rgb" for cam in self.cameras)
+
+    @property
+    def obs_keys(self) -> tuple[str, ...]:
+        """Observation keys the policy reads (and the dataset must provide)."""
+        return self.image_keys + (("tactile",) if self.use_tactile else ()) + tuple(self.proprio_keys)
+
+    def with_data_dims(self, action_dim: int, proprio_dim: int) -> DiffusionConfig:
+        return dataclasses.replace(self, action_dim=int(action_dim), proprio_dim=int(proprio_dim))
+
+    def replace(self, **changes: Any) -> DiffusionConfig:
+        return dataclasses.replace(self, **changes)
+
+    # --- (de)serialisation: plain python types only, so torch.load(weights_only=True) works ------
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> DiffusionConfig:
+        names = {f.name: f for f in dataclasses.fields(cls)}
+        unknown = set(d) - set(names)
+        if unknown:
+            raise ValueError(f"unknown DiffusionConfig fields: {sorted(unknown)}")
+        kw = {k: tuple(v) if isinstance(v, list) else v for k, v in d.items()}
+        return cls(**kw)
+
+
+PRESETS: dict[str, dict[str, Any]] = {
+    # tiny: one U-Net level - with Chi's U-Net the top-level skip is unused, so deeper nets sit at
+    # loss ~1 for the first ~100 steps; a single level learns a toy problem within a test's budget
+    "tiny": dict(
+        down_dims=(32,),
+        kernel_size=3,
+        diffusion_step_embed_dim=32,
+        image_encoder="resnet_small",
+        image_channels=(8, 8, 16, 16),
+        image_shape=(24, 32),
+        spatial_softmax_keypoints=4,
+        image_feature_dim=8,
+        tactile_channels=(8, 8),
+        tactile_finger_dim=4,
+        tactile_hidden_dim=16,
+        tactile_embed_dim=8,
+        batch_size=8,
+        warmup_steps=5,
+        num_epochs=1,
+        ema_update_after_step=0,
+    ),
+    "quick": dict(
+        down_dims=(64, 128, 256),
+        diffusion_step_embed_dim=64,
+        image_encoder="resnet_small",
+        image_shape=(96, 128),
+        batch_size=64,
+        warmup_steps=200,
+    ),
+    "paper": dict(
+        down_dims=(256, 512, 1024),
+        diffusion_step_embed_dim=128,
+        image_encoder="resnet18",
+        image_shape=(240, 320),
+        obs_horizon=2,
+        action_horizon=16,
+        num_train_timesteps=100,
+        num_inference_steps=16,
+        batch_size=64,
+        warmup_steps=500,
+    ),
+}
+
+
+def make_config(preset: str = "quick", **overrides: Any) -> DiffusionConfig:
+    """``DiffusionConfig`` of a named preset with ``overrides`` applied."""
+    if preset not in PRESETS:
+        raise KeyError(f"unknown preset {preset!r}; valid presets: {', '.join(sorted(PRESETS))}")
+    return DiffusionConfig(**{**PRESETS[preset], "preset": preset, **overrides})

@@ -1,0 +1,75 @@
+"""DDPM noise schedule for training and DDIM sampling for inference, in plain torch.
+
+No external scheduler library (e.g. ``diffusers``) is used: the two operations Diffusion Policy
+needs - ``add_noise`` (forward process, training) and a deterministic DDIM step (inference, 16 of
+100 steps) - are ~60 lines, whereas the library would add a heavy dependency tree (and its version
+churn) to a benchmark that must install offline next to a pinned torch. The maths matches
+``diffusers``' ``DDPMScheduler``/``DDIMScheduler`` with ``beta_schedule="squaredcos_cap_v2"``,
+``prediction_type="epsilon"``, ``clip_sample=True``, ``set_alpha_to_one=True``, ``steps_offset=0``,
+``timestep_spacing="leading"`` and ``eta=0``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+
+
+def squaredcos_cap_v2_betas(num_timesteps: int, max_beta: float = 0.999) -> torch.Tensor:
+    """Nichol & Dhariwal's cosine schedule: alpha_bar(t) = cos^2((t + 0.008) / 1.008 * pi / 2)."""
+
+    def alpha_bar(t: float) -> float:
+        return math.cos((t + 0.008) / 1.008 * math.pi / 2) ** 2
+
+    betas = [
+        min(1 - alpha_bar((i + 1) / num_timesteps) / alpha_bar(i / num_timesteps), max_beta)
+        for i in range(num_timesteps)
+    ]
+    return torch.tensor(betas, dtype=torch.float64)
+
+
+class DDIMScheduler:
+    """Training-time noising (DDPM forward process) and DDIM reverse steps, epsilon prediction."""
+
+    def __init__(
+        self,
+        num_train_timesteps: int = 100,
+        beta_schedule: str = "squaredcos_cap_v2",
+        clip_sample: bool = True,
+        clip_sample_range: float = 1.0,
+    ):
+        if beta_schedule != "squaredcos_cap_v2":
+            raise ValueError(f"only 'squaredcos_cap_v2' is implemented, got {beta_schedule!r}")
+        self.num_train_timesteps = num_train_timesteps
+        self.clip_sample, self.clip_sample_range = clip_sample, clip_sample_range
+        self.betas = squaredcos_cap_v2_betas(num_train_timesteps)
+        self.alphas_cumprod = torch.cumprod(1.0 - self.betas, dim=0)  # float64, (T,)
+        self.timesteps = torch.arange(num_train_timesteps - 1, -1, -1)
+        self.num_inference_steps = num_train_timesteps
+
+    def add_noise(self, x0: torch.Tensor, noise: torch.Tensor, t: torch.Tensor) -> torch.Tensor:
+        """q(x_t | x_0) = sqrt(abar_t) x0 + sqrt(1 - abar_t) noise; ``t`` (B,) long, x0 (B, ...)."""
+        abar = self.alphas_cumprod.to(x0.device)[t].to(x0.dtype)
+        abar = abar.reshape(-1, *([1] * (x0.ndim - 1)))
+        return abar.sqrt() * x0 + (1 - abar).sqrt() * noise
+
+    def set_timesteps(self, num_inference_steps: int) -> torch.Tensor:
+        """Every (T // n)-th step, descending ("leading" spacing): 16 of 100 -> 90, 84, ..., 6, 0."""
+        if not 1 <= num_inference_steps <= self.num_train_timesteps:
+            raise ValueError("need 1 <= num_inference_steps <= num_train_timesteps")
+        self.num_inference_steps = num_inference_steps
+        ratio = self.num_train_timesteps // num_inference_steps
+        self.timesteps = torch.arange(num_inference_steps - 1, -1, -1) * ratio
+        return self.timesteps
+
+    def step(self, eps: torch.Tensor, t: int, x_t: torch.Tensor) -> torch.Tensor:
+        """One deterministic DDIM step x_t -> x_{t - T/n} given the predicted noise ``eps``."""
+        t = int(t)
+        prev_t = t - self.num_train_timesteps // self.num_inference_steps
+        abar_t = float(self.alphas_cumprod[t])
+        abar_prev = float(self.alphas_cumprod[prev_t]) if prev_t >= 0 else 1.0
+        x0 = (x_t - math.sqrt(1 - abar_t) * eps) / math.sqrt(abar_t)
+        if self.clip_sample:
+            x0 = x0.clamp(-self.clip_sample_range, self.clip_sample_range)
+        return math.sqrt(abar_prev) * x0 + math.sqrt(1 - abar_prev) * eps

@@ -1,0 +1,110 @@
+"""Per-key affine normalisation fitted on dataset statistics: ``y = x * scale + offset``.
+
+Modes (default chosen from the key name by :func:`default_mode`):
+* ``minmax``   per element of the trailing shape, [min, max] -> [-1, 1] (actions, poses, joints);
+  a dimension whose range is below ``range_eps`` keeps scale 1 and is centred on 0 (no NaN/inf),
+  as Diffusion Policy's ``SingleFieldLinearNormalizer`` does;
+* ``maxabs``   one scalar for the whole key, x / max|x| (tactile: "no contact" stays exactly 0);
+* ``image``    uint8 [0, 255] -> [0, 1] (``*_rgb``);
+* ``identity``.
+Statistics are reduced over axis 0 (time) of the (T_total, ...) arrays.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+
+import numpy as np
+import torch
+
+MODES = ("minmax", "maxabs", "image", "identity")
+
+
+def default_mode(key: str) -> str:
+    if key.endswith("_rgb"):
+        return "image"
+    if key == "tactile":
+        return "maxabs"
+    return "minmax"
+
+
+class Normalizer:
+    def __init__(
+        self, modes: Mapping[str, str], scale: Mapping[str, torch.Tensor], offset: Mapping[str, torch.Tensor]
+    ):
+        self.modes = dict(modes)
+        self.scale = {k: torch.as_tensor(v, dtype=torch.float32) for k, v in scale.items()}
+        self.offset = {k: torch.as_tensor(v, dtype=torch.float32) for k, v in offset.items()}
+
+    @classmethod
+    def from_arrays(
+        cls,
+        arrays: Mapping[str, np.ndarray],
+        keys: Iterable[str] | None = None,
+        modes: Mapping[str, str] | None = None,
+        range_eps: float = 1e-4,
+    ) -> Normalizer:
+        keys = list(arrays) if keys is None else list(keys)
+        all_modes, scale, offset = {}, {}, {}
+        for key in keys:
+            mode = (modes or {}).get(key, default_mode(key))
+            if mode not in MODES:
+                raise ValueError(f"unknown normaliser mode {mode!r} for {key!r}")
+            all_modes[key] = mode
+            if mode == "image":
+                scale[key], offset[key] = np.float32(1 / 255), np.float32(0)
+            elif mode == "identity":
+                scale[key], offset[key] = np.float32(1), np.float32(0)
+            elif mode == "maxabs":
+                m = (
+                    float(np.abs(np.asarray(arrays[key], dtype=np.float64)).max())
+                    if len(arrays[key])
+                    else 0.0
+                )
+                scale[key], offset[key] = np.float32(1 / m if m > range_eps else 1.0), np.float32(0)
+            else:  # minmax
+                x = np.asarray(arrays[key], dtype=np.float64)
+                lo, hi = x.min(axis=0), x.max(axis=0)
+                rng = hi - lo
+                flat = rng < range_eps
+                s = 2.0 / np.where(flat, 2.0, rng)  # -> scale 1 on flat dims
+                o = np.where(flat, -lo, -1.0 - s * lo)  # flat dims: the constant maps to 0
+                scale[key], offset[key] = s.astype(np.float32), o.astype(np.float32)
+        return cls(
+            all_modes,
+            {k: torch.from_numpy(np.asarray(v)) for k, v in scale.items()},
+            {k: torch.from_numpy(np.asarray(v)) for k, v in offset.items()},
+        )
+
+    def __contains__(self, key: str) -> bool:
+        return key in self.modes
+
+    def _params(self, key: str, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        if key not in self.modes:
+            raise KeyError(f"normaliser has no statistics for {key!r}; it knows {sorted(self.modes)}")
+        s, o = self.scale[key], self.offset[key]
+        if s.device != x.device:
+            s, o = self.scale[key], self.offset[key] = s.to(x.device), o.to(x.device)
+        return s, o
+
+    def normalize(self, key: str, x: torch.Tensor) -> torch.Tensor:
+        """(..., *trailing) raw -> normalised float32, same shape."""
+        x = torch.as_tensor(x)
+        s, o = self._params(key, x)
+        return x.float() * s + o
+
+    def unnormalize(self, key: str, y: torch.Tensor) -> torch.Tensor:
+        y = torch.as_tensor(y)
+        s, o = self._params(key, y)
+        return (y.float() - o) / s
+
+    def state_dict(self) -> dict:
+        return {
+            "modes": dict(self.modes),
+            "scale": {k: v.detach().cpu().clone() for k, v in self.scale.items()},
+            "offset": {k: v.detach().cpu().clone() for k, v in self.offset.items()},
+        }
+
+    @classmethod
+    def from_state_dict(cls, state: Mapping) -> Normalizer:
+        return cls(state["modes"], state["scale"], state["offset"])
