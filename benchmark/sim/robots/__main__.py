@@ -1,0 +1,4 @@
+from benchmark.sim.robots import write_assets
+
+for p in write_assets():
+    print(p)

@@ -1,0 +1,63 @@
+"""The privileged oracle: true state, no noise, position-controlled hand with force targets.
+
+It proves each task is solvable and its success check reachable, and is the reference against
+which the simulated human operators are compared.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from benchmark.sim.world import POLICY_HZ
+
+from .runner import RunnerConfig, SkillRunner
+
+
+@dataclass
+class OracleResult:
+    success: bool
+    status: str                     # success or a failure reason
+    duration_s: float
+    steps: int
+    actions: np.ndarray             # (T, A) commanded actions
+    measured_hand: np.ndarray       # (T, n_act) measured actuated-joint positions after each step
+    fingertip_force: np.ndarray     # (T, 5) measured normal forces
+    phase: np.ndarray               # (T,) phase index
+
+
+def command_to_action(env, cmd) -> np.ndarray:
+    arm = env.world.arm
+    return np.concatenate([cmd.pos, arm.pose_to_vec(cmd.pos, cmd.rot)[3:], cmd.hand, cmd.forces])
+
+
+def run_oracle(env, seed: int, cfg: RunnerConfig | None = None, recorder=None) -> OracleResult:
+    """One oracle episode on a :class:`benchmark.env.KinedexEnv`. ``recorder(obs, action, info)``
+    is called after each step (e.g. to write video frames)."""
+    obs, info = env.reset(seed=seed)
+    w = env.world
+    scene = env.task.perceive(w.model, w.data)
+    p, r = w.arm.ee_pose(w.data)
+    runner = SkillRunner(env.task.skill(scene, w.hand), w.hand, p, r, cfg)
+    actions, hand, forces, phases = [], [], [], []
+    status = "running"
+    steps = 0
+    while True:
+        scene = env.task.perceive(w.model, w.data)
+        p, r = w.arm.ee_pose(w.data)
+        cmd = runner.step(scene, p, r, obs["fingertip_force"][:, 0])
+        action = command_to_action(env, cmd)
+        obs, _, terminated, truncated, info = env.step(action)
+        steps += 1
+        actions.append(action)
+        hand.append(w.hand_ctrl_measured())
+        forces.append(obs["fingertip_force"][:, 0].copy())
+        phases.append(cmd.phase)
+        if recorder is not None:
+            recorder(obs, action, info)
+        status = info["status"]
+        if terminated or truncated:
+            break
+    return OracleResult(status == "success", status, steps / POLICY_HZ, steps, np.array(actions),
+                        np.array(hand), np.array(forces), np.array(phases))
