@@ -78,6 +78,12 @@ class SkillRunner:
         if self.finished:
             return self._command(-1, np.zeros(5))
         ph = self.phase
+        while ph.skip_if is not None and self.phase_time == 0.0 and ph.skip_if(
+                Percept(scene, np.asarray(tcp_pos), np.asarray(tcp_rot), np.asarray(felt_force, dtype=float), 0.0)):
+            self._advance()
+            if self.finished:
+                return self._command(-1, np.zeros(5))
+            ph = self.phase
         goal_pos, goal_rot = self.target(ph, scene)
         # tcp: constant-speed approach of the commanded pose towards the goal
         d = goal_pos - self.cmd_pos

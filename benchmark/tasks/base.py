@@ -97,8 +97,9 @@ class Phase:
     target normal force per finger (N) held once in contact. ``speed``: nominal tcp speed for
     reaching (m/s). ``done``: completion predicate on a Percept, checked once the target is
     reached; ``timeout_s``: the phase is abandoned after that. ``hold_s``: dwell before done.
-    ``track``: a name in the scene to follow (the target is re-computed each step from the
-    perceived pose via ``update``).
+    ``update(scene) -> (pos, rot)``: when given, the target is re-computed every step from the
+    perceived scene (tracking a moving object). ``skip_if(percept)``: checked when the phase
+    starts; true skips it (e.g. further twist cycles once the cap is off).
     """
 
     name: str
@@ -112,6 +113,7 @@ class Phase:
     timeout_s: float = 8.0
     done: Callable[[Percept], bool] | None = None
     update: Callable[[SceneState], tuple[np.ndarray, np.ndarray]] | None = None
+    skip_if: Callable[[Percept], bool] | None = None
     meta: dict[str, Any] = field(default_factory=dict)
 
 
