@@ -61,17 +61,13 @@ def read_checkpoint(path: str | os.PathLike, map_location: str | torch.device = 
     return ckpt
 
 
-def load_policy(
-    path: str | os.PathLike, device: str | torch.device = "cpu", use_ema: bool = True
-) -> DiffusionPolicy:
+def load_policy(path: str | os.PathLike, device: str | torch.device = "cpu", use_ema: bool = True) -> DiffusionPolicy:
     """Rebuild the policy of a checkpoint (EMA weights when present and ``use_ema``), in eval mode.
 
     ``policy.checkpoint_info`` holds the checkpoint's metadata (variant, step, fingerprint, ...).
     """
     ckpt = read_checkpoint(path, map_location=device)
-    policy = DiffusionPolicy(
-        DiffusionConfig.from_dict(ckpt["config"]), Normalizer.from_state_dict(ckpt["normalizer"])
-    )
+    policy = DiffusionPolicy(DiffusionConfig.from_dict(ckpt["config"]), Normalizer.from_state_dict(ckpt["normalizer"]))
     weights = ckpt["ema"]["model"] if use_ema and ckpt.get("ema") is not None else ckpt["model"]
     policy.load_state_dict(weights)
     policy.to(device).eval()

@@ -88,9 +88,7 @@ def proprio_dim(arrays: Mapping[str, np.ndarray], keys: Sequence[str] = ("ee_pos
     return int(sum(int(np.prod(arrays[k].shape[1:])) for k in keys))
 
 
-def select_variant_images(
-    arrays: Mapping[str, np.ndarray], inpainting: bool, cameras=("front", "wrist")
-) -> dict:
+def select_variant_images(arrays: Mapping[str, np.ndarray], inpainting: bool, cameras=("front", "wrist")) -> dict:
     """Pick the frames a variant trains on: with ``inpainting``, ``{cam}_rgb_inpainted`` (if the
     buffer has it) replaces ``{cam}_rgb``; without, the raw ``{cam}_rgb`` is kept. A buffer that
     already holds only inpainted (or only raw) frames under ``{cam}_rgb`` passes through unchanged.

@@ -29,9 +29,7 @@ def default_mode(key: str) -> str:
 
 
 class Normalizer:
-    def __init__(
-        self, modes: Mapping[str, str], scale: Mapping[str, torch.Tensor], offset: Mapping[str, torch.Tensor]
-    ):
+    def __init__(self, modes: Mapping[str, str], scale: Mapping[str, torch.Tensor], offset: Mapping[str, torch.Tensor]):
         self.modes = dict(modes)
         self.scale = {k: torch.as_tensor(v, dtype=torch.float32) for k, v in scale.items()}
         self.offset = {k: torch.as_tensor(v, dtype=torch.float32) for k, v in offset.items()}
@@ -56,11 +54,7 @@ class Normalizer:
             elif mode == "identity":
                 scale[key], offset[key] = np.float32(1), np.float32(0)
             elif mode == "maxabs":
-                m = (
-                    float(np.abs(np.asarray(arrays[key], dtype=np.float64)).max())
-                    if len(arrays[key])
-                    else 0.0
-                )
+                m = float(np.abs(np.asarray(arrays[key], dtype=np.float64)).max()) if len(arrays[key]) else 0.0
                 scale[key], offset[key] = np.float32(1 / m if m > range_eps else 1.0), np.float32(0)
             else:  # minmax
                 x = np.asarray(arrays[key], dtype=np.float64)

@@ -32,13 +32,14 @@ def run_policy_episode(
     max_steps: int,
     ensembler: TemporalEnsembler | None = None,
     obs_horizon: int | None = None,
-    n_action_steps: int = 1,
+    n_action_steps: int | None = None,
     n_force_dims: int = 5,
 ) -> dict:
     """Roll ``policy`` out for at most ``max_steps`` steps.
 
     With an ``ensembler`` a chunk is predicted every step and the ensembled action executed;
-    without, a chunk is predicted every ``n_action_steps`` steps and its rows executed in turn.
+    without, a chunk is predicted every ``n_action_steps`` steps (default: the policy config's
+    ``n_action_steps``, else 1) and its rows executed in turn.
     The last ``n_force_dims`` action dims are the predicted fingertip normal forces.
     Returns ``success`` (bool), ``failure_reason`` (None on success; else the env's status, or
     ``"terminated"``/``"truncated"``/``"timeout"`` when it gave none), ``steps``, ``duration_s``,
@@ -48,6 +49,8 @@ def run_policy_episode(
     variant = get_variant(variant)
     if obs_horizon is None:  # the policy's own history length, else Diffusion Policy's 2
         obs_horizon = getattr(getattr(policy, "config", None), "obs_horizon", 2)
+    if n_action_steps is None:
+        n_action_steps = getattr(getattr(policy, "config", None), "n_action_steps", 1)
     t0 = time.perf_counter()
     if hasattr(policy, "reset"):
         policy.reset(seed=seed)
@@ -67,9 +70,7 @@ def run_policy_episode(
         obs, _reward, terminated, truncated, info = env.step(action)
         history.append(obs)
         actions.append(np.asarray(action, dtype=np.float32))
-        sensed.append(
-            _sensed(info.get("fingertip_force", obs.get("fingertip_force", np.zeros(n_force_dims))))
-        )
+        sensed.append(_sensed(info.get("fingertip_force", obs.get("fingertip_force", np.zeros(n_force_dims)))))
         status = info.get("status", "running")
         if status != "running" or terminated or truncated:
             break
@@ -86,9 +87,7 @@ def run_policy_episode(
         "failure_reason": reason,
         "steps": int(len(actions)),
         "duration_s": time.perf_counter() - t0,
-        "predicted_force": acts[:, -n_force_dims:]
-        if len(actions)
-        else np.zeros((0, n_force_dims), np.float32),
+        "predicted_force": acts[:, -n_force_dims:] if len(actions) else np.zeros((0, n_force_dims), np.float32),
         "sensed_force": np.stack(sensed) if sensed else np.zeros((0, n_force_dims), np.float32),
         "actions": acts,
         "seed": int(seed),

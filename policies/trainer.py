@@ -88,13 +88,9 @@ class Trainer:
         cfg = cfg.replace(max_steps=max_steps if max_steps is not None else cfg.max_steps,
                           num_epochs=num_epochs if num_epochs is not None else cfg.num_epochs)  # fmt: skip
         arrays = select_variant_images(arrays, self.variant.inpainting, cfg.cameras)
-        self.config = cfg.with_data_dims(
-            int(arrays["action"].shape[-1]), proprio_dim(arrays, cfg.proprio_keys)
-        )
+        self.config = cfg.with_data_dims(int(arrays["action"].shape[-1]), proprio_dim(arrays, cfg.proprio_keys))
         cfg = self.config
-        self.dataset = SequenceDataset(
-            arrays, episode_ends, cfg.obs_keys, cfg.obs_horizon, cfg.action_horizon
-        )
+        self.dataset = SequenceDataset(arrays, episode_ends, cfg.obs_keys, cfg.obs_horizon, cfg.action_horizon)
         self.fingerprint = dataset_fingerprint(self.dataset.arrays, self.dataset.episode_ends)
         self.out_dir = Path(out_dir)
         self.checkpoint_path, self.log_path = self.out_dir / "last.pt", self.out_dir / "train_log.jsonl"
@@ -104,9 +100,7 @@ class Trainer:
         self.hooks = {"step": _hooks(on_step), "epoch": _hooks(on_epoch), "checkpoint": _hooks(on_checkpoint)}
 
         self.steps_per_epoch = max(1, len(self.dataset) // cfg.batch_size)
-        self.total_steps = (
-            cfg.max_steps if cfg.max_steps is not None else cfg.num_epochs * self.steps_per_epoch
-        )
+        self.total_steps = cfg.max_steps if cfg.max_steps is not None else cfg.num_epochs * self.steps_per_epoch
         torch.manual_seed(self.seed)
         normalizer = Normalizer.from_arrays({k: self.dataset.arrays[k] for k in (*cfg.obs_keys, "action")})
         self.policy = DiffusionPolicy(cfg, normalizer).to(self.device)
@@ -148,9 +142,7 @@ class Trainer:
         if ckpt["dataset_fingerprint"] != self.fingerprint:
             raise ValueError("checkpoint was trained on different data (dataset fingerprint differs)")
         mine = self.config.to_dict()
-        diff = sorted(
-            k for k, v in ckpt["config"].items() if k not in _RESUMABLE_CHANGES and mine.get(k) != v
-        )
+        diff = sorted(k for k, v in ckpt["config"].items() if k not in _RESUMABLE_CHANGES and mine.get(k) != v)
         if diff:
             raise ValueError(f"checkpoint config differs in {diff}")
         self.policy.load_state_dict(ckpt["model"])
@@ -176,11 +168,7 @@ class Trainer:
         self.out_dir.mkdir(parents=True, exist_ok=True)
         kept = []
         if resumed and self.log_path.exists():  # drop lines logged after the checkpoint we resume from
-            kept = [
-                ln
-                for ln in self.log_path.read_text().splitlines()
-                if ln and json.loads(ln)["step"] <= self.step
-            ]
+            kept = [ln for ln in self.log_path.read_text().splitlines() if ln and json.loads(ln)["step"] <= self.step]
         self.log_path.write_text("".join(ln + "\n" for ln in kept))
 
     def train_step(self, batch: Mapping[str, torch.Tensor]) -> tuple[float, float]:

@@ -30,9 +30,7 @@ class BasicBlock(nn.Module):
         self.norm2 = group_norm(out_ch)
         self.downsample = None
         if stride != 1 or in_ch != out_ch:
-            self.downsample = nn.Sequential(
-                nn.Conv2d(in_ch, out_ch, 1, stride, bias=False), group_norm(out_ch)
-            )
+            self.downsample = nn.Sequential(nn.Conv2d(in_ch, out_ch, 1, stride, bias=False), group_norm(out_ch))
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         out = F.relu(self.norm1(self.conv1(x)))
@@ -113,9 +111,7 @@ class TactileEncoder(nn.Module):
         for ch in channels:
             convs += [nn.Conv1d(in_ch, ch, 5, stride=2, padding=2), group_norm(ch), nn.Mish()]
             in_ch = ch
-        self.finger_net = nn.Sequential(
-            *convs, nn.AdaptiveAvgPool1d(1), nn.Flatten(), nn.Linear(in_ch, finger_dim)
-        )
+        self.finger_net = nn.Sequential(*convs, nn.AdaptiveAvgPool1d(1), nn.Flatten(), nn.Linear(in_ch, finger_dim))
         self.mlp = nn.Sequential(
             nn.Linear(n_fingers * finger_dim, hidden_dim), nn.Mish(), nn.Linear(hidden_dim, embed_dim)
         )
@@ -125,9 +121,7 @@ class TactileEncoder(nn.Module):
         """(N, fingers, taxels, 3) -> (N, fingers, F)."""
         n, f, t, c = x.shape
         if (f, t, c) != (self.n_fingers, self.n_taxels, self.taxel_channels):
-            raise ValueError(
-                f"tactile shape {(f, t, c)} != {(self.n_fingers, self.n_taxels, self.taxel_channels)}"
-            )
+            raise ValueError(f"tactile shape {(f, t, c)} != {(self.n_fingers, self.n_taxels, self.taxel_channels)}")
         feats = self.finger_net(x.reshape(n * f, t, c).transpose(1, 2))
         return feats.reshape(n, f, -1)
 

@@ -34,9 +34,7 @@ class DiffusionPolicy(nn.Module, Policy):
         channels, blocks = config.resnet_layout
         self.image_encoders = nn.ModuleDict(
             {
-                cam: ResNetImageEncoder(
-                    channels, blocks, config.spatial_softmax_keypoints, config.image_feature_dim
-                )
+                cam: ResNetImageEncoder(channels, blocks, config.spatial_softmax_keypoints, config.image_feature_dim)
                 for cam in config.cameras
             }
         )
@@ -83,9 +81,7 @@ class DiffusionPolicy(nn.Module, Policy):
         return torch.cat(feats, dim=-1).reshape(b, -1)
 
     # --- training ----------------------------------------------------------------------------------
-    def compute_loss(
-        self, batch: Mapping[str, torch.Tensor], generator: torch.Generator | None = None
-    ) -> torch.Tensor:
+    def compute_loss(self, batch: Mapping[str, torch.Tensor], generator: torch.Generator | None = None) -> torch.Tensor:
         """Epsilon-prediction MSE on a batch; ``generator`` (on the CPU) fixes noise and steps."""
         cond = self.encode_obs(batch)
         action = self.normalizer.normalize("action", batch["action"].to(self.device))  # (B, Ta, A)
@@ -97,9 +93,7 @@ class DiffusionPolicy(nn.Module, Policy):
 
     # --- inference ---------------------------------------------------------------------------------
     @torch.no_grad()
-    def sample_actions(
-        self, obs: Mapping[str, torch.Tensor], generator: torch.Generator | None = None
-    ) -> torch.Tensor:
+    def sample_actions(self, obs: Mapping[str, torch.Tensor], generator: torch.Generator | None = None) -> torch.Tensor:
         """DDIM sampling: (B, To, ...) observations -> (B, Ta, A) un-normalised actions."""
         cond = self.encode_obs(obs)
         b, cfg = cond.shape[0], self.config
@@ -110,9 +104,7 @@ class DiffusionPolicy(nn.Module, Policy):
             x = self.scheduler.step(eps, int(t), x)
         return self.normalizer.unnormalize("action", x)
 
-    def stack_history(
-        self, obs_history: Sequence[Mapping[str, np.ndarray]] | Mapping[str, np.ndarray]
-    ) -> dict:
+    def stack_history(self, obs_history: Sequence[Mapping[str, np.ndarray]] | Mapping[str, np.ndarray]) -> dict:
         """A list of obs dicts (oldest first) or a dict of (To, ...) arrays -> batch of one window."""
         to = self.config.obs_horizon
         if isinstance(obs_history, Mapping):

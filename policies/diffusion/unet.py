@@ -105,9 +105,7 @@ class ConditionalUnet1D(nn.Module):
         )
         self.downsample_factor = 2 ** (len(down_dims) - 1)
 
-    def forward(
-        self, sample: torch.Tensor, timestep: torch.Tensor, global_cond: torch.Tensor
-    ) -> torch.Tensor:
+    def forward(self, sample: torch.Tensor, timestep: torch.Tensor, global_cond: torch.Tensor) -> torch.Tensor:
         if sample.shape[1] % self.downsample_factor:
             raise ValueError(f"horizon {sample.shape[1]} not divisible by {self.downsample_factor}")
         if timestep.ndim == 0:
