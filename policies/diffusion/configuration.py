@@ -86,6 +86,11 @@ class DiffusionConfig:
             raise ValueError(f"image_encoder must be one of {IMAGE_ENCODERS}, got {self.image_encoder!r}")
         if not 1 <= self.num_inference_steps <= self.num_train_timesteps:
             raise ValueError("need 1 <= num_inference_steps <= num_train_timesteps")
+        if min(self.feature_map_shape) < 2:
+            raise ValueError(
+                f"image_shape {self.image_shape} leaves a {self.feature_map_shape} feature map for the "
+                "spatial softmax (needs >= 2x2): use larger frames or fewer ResNet stages"
+            )
         if self.lr_scheduler not in ("cosine", "constant"):
             raise ValueError(f"lr_scheduler must be 'cosine' or 'constant', got {self.lr_scheduler!r}")
         if not 1 <= self.n_action_steps <= self.action_horizon:
@@ -96,6 +101,12 @@ class DiffusionConfig:
     def resnet_layout(self) -> tuple[tuple[int, ...], tuple[int, ...]]:
         channels, blocks = RESNET_LAYOUTS[self.image_encoder]
         return tuple(self.image_channels or channels), tuple(self.image_blocks or blocks)
+
+    @property
+    def feature_map_shape(self) -> tuple[int, int]:
+        """(h, w) the spatial softmax sees: every stride-2 layer rounds up (stem, max-pool, stages 2..)."""
+        f = 2 ** (len(self.resnet_layout[0]) + 1)
+        return tuple(-(-n // f) for n in self.image_shape)
 
     @property
     def image_keys(self) -> tuple[str, ...]:
@@ -134,8 +145,9 @@ PRESETS: dict[str, dict[str, Any]] = {
         kernel_size=3,
         diffusion_step_embed_dim=32,
         image_encoder="resnet_small",
-        image_channels=(8, 8, 16, 16),
-        image_shape=(24, 32),
+        image_channels=(8, 16, 16),  # three stages: 32x48 frames -> 2x3 keypoint map
+        image_blocks=(1, 1, 1),
+        image_shape=(32, 48),
         spatial_softmax_keypoints=4,
         image_feature_dim=8,
         tactile_channels=(8, 8),

@@ -2,18 +2,21 @@
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 import torch
 
-torch.set_num_threads(2)
+# at most two torch threads in all: one per pytest-xdist worker, two in a plain run
+torch.set_num_threads(1 if os.environ.get("PYTEST_XDIST_WORKER") else 2)
 
 N_JOINTS = 12
 ACTION_DIM = 6 + N_JOINTS + 5  # xhand: EE pose + joints + fingertip normal forces
 
 
 def synthetic_buffer(
-    episode_lengths=(12, 9), hw=(24, 32), n_joints=N_JOINTS, seed=0, constant_dims=False
+    episode_lengths=(12, 9), hw=(32, 48), n_joints=N_JOINTS, seed=0, constant_dims=False
 ) -> tuple[dict[str, np.ndarray], np.ndarray]:
     """A replay buffer with every simulator key; the action is a smooth function of the state."""
     rng = np.random.default_rng(seed)

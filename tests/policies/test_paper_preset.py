@@ -23,6 +23,9 @@ def test_paper_preset_values():
         make_config("huge")
     with pytest.raises(ValueError):
         make_config("tiny", image_encoder="vit")
+    assert cfg.feature_map_shape == (8, 10) and make_config("quick").feature_map_shape == (3, 4)
+    with pytest.raises(ValueError, match="feature map"):
+        make_config("quick", image_shape=(24, 32))  # 1x1 map: the keypoints would carry nothing
 
 
 def test_paper_network_trains_one_step_on_cpu(make_buffer, make_history, tmp_path):
