@@ -39,7 +39,7 @@ def test_tactile_keeps_zero_contact_at_zero(make_buffer):
     arrays, _ = make_buffer()
     norm = Normalizer.from_arrays(arrays, keys=["tactile"])
     y = norm.normalize("tactile", torch.from_numpy(arrays["tactile"]))
-    assert float(y.abs().max()) == 1.0 or abs(float(y.abs().max()) - 1.0) < 1e-6
+    assert abs(float(y.abs().max()) - 1.0) < 1e-6
     assert float(norm.normalize("tactile", torch.zeros(1)).item()) == 0.0
 
 
