@@ -20,6 +20,7 @@ from .scene import SceneConfig, build_spec, compile_spec
 from .tactile import TactileArray
 
 PHYSICS_HZ, CONTROL_HZ, HAND_HZ, POLICY_HZ = 500, 100, 50, 10
+_INSTABILITY = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQACC)
 
 
 @dataclass
@@ -154,8 +155,8 @@ class World:
             mujoco.mj_step(m, d, nstep=self.control_every)
             if self.task is not None:
                 self.task.substep(m, d)
-        if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))) or \
-                d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0:
+        if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))) or any(
+                d.warning[w].number > 0 for w in _INSTABILITY):   # MuJoCo resets the state on these
             self.sim_error = True
             return "sim_error"
         if self.task is None:

@@ -1,0 +1,161 @@
+"""Performance probes for ``make perf``: figures and ratios measured in the same run.
+
+Each probe returns a dict of named figures; targets are printed beside them, never asserted in
+tests. The machines are noisy: every timing is a median over repeats.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+import mujoco
+import numpy as np
+
+PROBES: dict[str, Callable[[], dict]] = {}
+
+
+def probe(name: str):
+    def add(fn):
+        PROBES[name] = fn
+        return fn
+    return add
+
+
+def _median_time(fn, repeats: int = 5, number: int = 1) -> float:
+    ts = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        for _ in range(number):
+            fn()
+        ts.append((time.perf_counter() - t) / number)
+    return float(np.median(ts))
+
+
+def _oracle_actions(task: str, hand: str = "xhand", seed: int = 0):
+    import benchmark.env as E
+    from collectors.oracle import run_oracle
+
+    env = E.make(task, hand=hand, render=False)
+    res = run_oracle(env, seed)
+    return env, res
+
+
+@probe("env_step")
+def env_step_vs_mj_step(tasks: tuple[str, ...] | None = None) -> dict:
+    """Env step without rendering vs the bare mj_step calls it makes (same states, same ctrl)."""
+    from benchmark.tasks import TASKS
+
+    out = {}
+    for task in tasks or TASKS.names():
+        env, res = _oracle_actions(task)
+        w = env.world
+        env.reset(seed=0)
+        q0, v0 = w.data.qpos.copy(), w.data.qvel.copy()
+        ctrls = []
+        t_env = []
+        for a in res.actions:
+            t = time.perf_counter()
+            env.world.step(a)
+            t_env.append(time.perf_counter() - t)
+            ctrls.append(w.data.ctrl.copy())
+        d = mujoco.MjData(w.model)
+        d.qpos[:], d.qvel[:] = q0, v0
+        t_bare = []
+        for c in ctrls:
+            d.ctrl[:] = c
+            t = time.perf_counter()
+            mujoco.mj_step(w.model, d, nstep=w.n_substeps)
+            t_bare.append(time.perf_counter() - t)
+        env_ms, bare_ms = 1e3 * np.median(t_env), 1e3 * np.median(t_bare)
+        out[task] = {"env_step_ms": env_ms, "mj_step_ms": bare_ms, "ratio": env_ms / bare_ms,
+                     "target_ratio": 1.5}
+    return out
+
+
+@probe("render")
+def render_cameras(height: int = 96, width: int = 128) -> dict:
+    from benchmark.sim.world import World, WorldConfig
+    from benchmark.tasks import make_task
+
+    w = World(make_task("free_object"), WorldConfig(height=height, width=width))
+    w.reset(0)
+    w.observe()
+    cams = w.cameras
+    both = _median_time(lambda: cams.rgb(w.data), repeats=7, number=10)
+    seg = _median_time(lambda: cams.segmentation(w.data), repeats=5, number=5)
+    d = w.data
+    bare = _median_time(lambda: mujoco.mj_step(w.model, d, nstep=50), repeats=7, number=10)
+    return {"both_cameras_ms": 1e3 * both, "target_ms": 10.0, "segmentation_both_ms": 1e3 * seg,
+            "resolution": f"{height}x{width}", "render_vs_policy_step_physics": both / bare}
+
+
+@probe("tactile")
+def tactile_spreading() -> dict:
+    import benchmark.env as E
+    from collectors.oracle import run_oracle
+
+    env = E.make("free_object", render=False)
+    res = run_oracle(env, 0)
+    # hold the final grasp state: contacts on three pads
+    w = env.world
+    env.reset(seed=0)
+    for a in res.actions[: int(np.argmax(res.fingertip_force.sum(1) > 1.0)) + 5]:
+        w.step(a)
+    n_contacts = int((w.tactile.contacts(w.data)[2]).sum())
+    t = _median_time(lambda: w.tactile.read(w.data), repeats=7, number=200)
+    return {"spread_ms_per_obs": 1e3 * t, "target_ms": 0.3, "active_contacts": n_contacts}
+
+
+@probe("oracle_rtf")
+def oracle_real_time_factor() -> dict:
+    import benchmark.env as E
+    from benchmark.tasks import TASKS
+    from collectors.oracle import run_oracle
+
+    out = {}
+    for task in TASKS.names():
+        for hand in TASKS.get(task).hands:
+            env = E.make(task, hand=hand, render=False)
+            t = time.perf_counter()
+            res = run_oracle(env, 0)
+            wall = time.perf_counter() - t
+            out[f"{task}/{hand}"] = {"sim_s": res.duration_s, "wall_s": wall, "real_time_factor": res.duration_s / wall,
+                                    "target": 10.0, "success": res.success}
+    return out
+
+
+def _optional(module: str, fn: str) -> Callable[[], dict]:
+    def run():
+        import importlib
+
+        try:
+            mod = importlib.import_module(module)
+        except ImportError as exc:
+            return {"skipped": f"{module} not available: {exc}"}
+        return getattr(mod, fn)()
+    return run
+
+
+PROBES["inpainters"] = _optional("benchmark.preprocess.perf", "perf_inpainters")
+PROBES["retargeting"] = _optional("retargeting.perf", "perf_retargeting")
+PROBES["policy"] = _optional("policies.perf", "perf_policy")
+PROBES["collection"] = _optional("collectors.perf", "perf_collection")
+
+
+def run_probes(names: list[str] | None = None, log=print) -> dict:
+    import os
+
+    out = {}
+    for name in names or list(PROBES):
+        if name not in PROBES:
+            raise ValueError(f"unknown perf probe {name!r}; valid: {', '.join(PROBES)}")
+        log(f"[perf] {name} ...")
+        t = time.perf_counter()
+        try:
+            out[name] = PROBES[name]()
+        except Exception as exc:  # noqa: BLE001 - a failing probe is reported, the others still run
+            out[name] = {"error": f"{type(exc).__name__}: {exc}"}
+        out[name]["_probe_s"] = time.perf_counter() - t
+    out["_machine"] = {"cpus": os.cpu_count(), "mujoco": mujoco.__version__}
+    return out
