@@ -65,6 +65,7 @@ class ArmController:
         self._R = np.repeat(self.goal_rot[None], n_ticks, 0)
         self._pinv = np.zeros((7, 6))
         self._null = np.eye(7)
+        self._Q = None            # joint-space targets per tick when driven in joint mode
 
     def solve_ik(self, pos, mat, q0, iters: int = 300) -> np.ndarray:
         """Joint positions placing the tcp at (pos, mat), by damped least squares from ``q0``
@@ -102,6 +103,7 @@ class ArmController:
         self.goal_pos, self.goal_rot = p, r
         self._P = np.repeat(p[None], self.n_ticks, 0)
         self._R = np.repeat(r[None], self.n_ticks, 0)
+        self._Q = None
         self._linearise(data)
         data.ctrl[self.act] = data.qpos[self.qadr]
 
@@ -115,6 +117,7 @@ class ArmController:
         w = mat_to_rotvec(r0.T @ r1)
         self._R = r0 @ _rodrigues_batch(s * w)
         self.goal_pos, self.goal_rot = p1, r1
+        self._Q = None
         self._linearise(data)
 
     def _linearise(self, data: mujoco.MjData) -> None:
@@ -123,8 +126,19 @@ class ArmController:
         self._pinv = J.T @ np.linalg.inv(J @ J.T + (self.damping**2) * np.eye(6))
         self._null = np.eye(7) - self._pinv @ J
 
+    def set_joint_goal(self, data: mujoco.MjData, q) -> None:
+        """Joint-space mode (e.g. targets from an external CLIK): the servo targets move linearly
+        from the current targets to ``q`` over the policy period; the IK is bypassed until the
+        next ``set_goal``."""
+        q0 = data.ctrl[self.act].copy()
+        s = (np.arange(1, self.n_ticks + 1) / self.n_ticks)[:, None]
+        self._Q = np.clip(q0 + s * (np.asarray(q, dtype=float) - q0), self.lo, self.hi)
+
     def update(self, data: mujoco.MjData, tick: int) -> None:
         """One 100 Hz tick (``tick`` = 0 .. n_ticks-1 within the policy period)."""
+        if self._Q is not None:
+            data.ctrl[self.act] = self._Q[tick]
+            return
         p = data.site_xpos[self.site_id]
         R = data.site_xmat[self.site_id].reshape(3, 3)
         e_pos = self._P[tick] - p

@@ -141,6 +141,20 @@ class World:
         self.handctl.set_goal(q_hand, forces)
         return self.advance()
 
+    def step_joints(self, q_arm, q_hand, forces=None) -> str:
+        """Advance 0.1 s with joint-space arm targets (7,) and hand actuator targets (n_act,),
+        bypassing the arm's IK (used by teleoperation, whose CLIK runs outside)."""
+        q_arm = np.asarray(q_arm, dtype=float)
+        q_hand = np.asarray(q_hand, dtype=float)
+        if q_arm.shape != (7,) or q_hand.shape != (self.hand.n_act,):
+            raise ValueError(f"step_joints needs q_arm (7,) and q_hand ({self.hand.n_act},), "
+                             f"got {q_arm.shape} and {q_hand.shape}")
+        if not (np.all(np.isfinite(q_arm)) and np.all(np.isfinite(q_hand))):
+            raise ValueError("joint targets contain NaN or inf")
+        self.arm.set_joint_goal(self.data, q_arm)
+        self.handctl.set_goal(q_hand, np.zeros(5) if forces is None else forces)
+        return self.advance()
+
     def advance(self) -> str:
         m, d = self.model, self.data
         n = self.n_substeps
@@ -167,6 +181,9 @@ class World:
     def ee_pose(self) -> np.ndarray:
         """tcp position (world, m) and rotation vector relative to the hand's home orientation."""
         return self.arm.pose_to_vec(*self.arm.ee_pose(self.data))
+
+    def arm_qpos(self) -> np.ndarray:
+        return self.data.qpos[self.arm.qadr].copy()
 
     def hand_qpos(self) -> np.ndarray:
         return self.data.qpos[self.hand_qadr].copy()

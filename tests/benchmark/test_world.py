@@ -208,3 +208,18 @@ def test_gym_ids_are_registered():
     obs, _ = env.reset(seed=0)
     assert obs["hand_qpos"].shape == (12,)
     assert env.action_space.shape == (17,)
+
+
+def test_joint_mode_reaches_joint_targets_and_pose_mode_resumes():
+    w = World(None, WorldConfig(render=False))
+    w.reset(0)
+    q = w.arm_qpos() + np.array([0.2, -0.1, 0.1, 0.15, -0.1, 0.1, 0.3])
+    for _ in range(10):
+        w.step_joints(q, np.array(w.hand.open_ctrl))
+    assert np.abs(w.arm_qpos() - q).max() < 0.01
+    pose = w.ee_pose()
+    for _ in range(5):
+        w.step(np.concatenate([pose + [0, 0, 0.05, 0, 0, 0], w.hand.open_ctrl, np.zeros(5)]))
+    assert abs(w.ee_pose()[2] - pose[2] - 0.05) < 0.005
+    with pytest.raises(ValueError, match="q_arm"):
+        w.step_joints(np.zeros(6), np.array(w.hand.open_ctrl))
