@@ -75,4 +75,5 @@ def load_policy(path: str | os.PathLike, device: str | torch.device = "cpu", use
         k: ckpt.get(k)
         for k in ("variant", "step", "epoch", "dataset_fingerprint", "package_version", "code_hash", "seed")
     }
+    policy.checkpoint_info["metadata"] = dict(ckpt.get("metadata") or {})
     return policy

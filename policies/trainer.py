@@ -82,8 +82,12 @@ class Trainer:
         on_step: Hook | Sequence[Hook] | None = None,
         on_epoch: Hook | Sequence[Hook] | None = None,
         on_checkpoint: Hook | Sequence[Hook] | None = None,
+        metadata: Mapping | None = None,
     ):
         self.variant = get_variant(variant)
+        #: JSON-serialisable facts about the data (task, hand, collector, image size, ...) saved in
+        #: every checkpoint so that evaluation needs nothing but the checkpoint
+        self.metadata = dict(metadata or {})
         cfg = self.variant.apply(config)
         cfg = cfg.replace(max_steps=max_steps if max_steps is not None else cfg.max_steps,
                           num_epochs=num_epochs if num_epochs is not None else cfg.num_epochs)  # fmt: skip
@@ -130,6 +134,7 @@ class Trainer:
             "optimizer": self.optimizer.state_dict(), "normalizer": self.policy.normalizer.state_dict(),
             "dataset_fingerprint": self.fingerprint, "step": self.step, "epoch": self.epoch,
             "steps_per_epoch": self.steps_per_epoch, "total_steps": self.total_steps,
+            "metadata": self.metadata,
         })  # fmt: skip
         self._call("checkpoint", {"path": str(path), "step": self.step, "epoch": self.epoch})
         return path

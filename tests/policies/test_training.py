@@ -46,9 +46,12 @@ def test_every_variant_trains_and_predicts(name, buffer, make_history, tmp_path)
 
 def test_checkpoint_is_self_describing_and_round_trips(buffer, make_history, tmp_path):
     arrays, ends = buffer
-    trainer = Trainer(make_config("tiny"), arrays, ends, tmp_path, "full", max_steps=3, progress=False, seed=7)
+    meta = {"task": "free_object", "hand": "xhand", "collector": "oracle"}
+    trainer = Trainer(make_config("tiny"), arrays, ends, tmp_path, "full", max_steps=3, progress=False, seed=7,
+                      metadata=meta)
     result = trainer.train()
     ckpt = read_checkpoint(result.checkpoint_path)
+    assert ckpt["metadata"] == meta
     for key in ("config", "model", "ema", "optimizer", "normalizer", "dataset_fingerprint",
                 "package_version", "code_hash", "variant", "step", "epoch"):  # fmt: skip
         assert key in ckpt
@@ -58,6 +61,7 @@ def test_checkpoint_is_self_describing_and_round_trips(buffer, make_history, tmp
     hist = make_history(arrays, t=5)
     policy = load_policy(result.checkpoint_path)
     assert policy.checkpoint_info["variant"] == "full" and policy.checkpoint_info["step"] == 3
+    assert policy.checkpoint_info["metadata"] == meta
     expected = trainer.inference_policy.predict_chunk(hist, seed=3)
     assert np.allclose(policy.predict_chunk(hist, seed=3), expected, atol=1e-6)
     assert not np.allclose(policy.predict_chunk(hist, seed=4), expected)  # the seed matters
