@@ -1,57 +1,33 @@
-"""kinedex-bench bench --profile P [--out DIR] [--workers N]
-
-Until the full pipeline (collect -> preprocess -> train -> eval -> report) lands, this runs what
-exists — the privileged oracle on every registered task and hand — and says so plainly.
-"""
+"""kinedex-bench bench --profile P [--out DIR] [--workers N] [--executor local|ray] [--collectors a,b]"""
 
 from __future__ import annotations
 
-import json
-import os
-import sys
-from pathlib import Path
-
 from ._common import add_json_flag, emit_json
 
-HELP = "run the benchmark for a profile (today: the oracle on every task; the full pipeline is being built)"
-EPISODES = {"smoke": 2, "quick": 5, "paper": 20}
+HELP = "run the whole benchmark (collect -> preprocess -> train -> eval -> report) for a profile; resumable"
 
 
 def add_arguments(p) -> None:
-    p.add_argument("--profile", default="quick", help=f"one of {', '.join(EPISODES)}")
+    p.add_argument("--profile", default="quick", help="smoke | quick | paper (default quick)")
     p.add_argument("--out", help="run directory (default runs/<profile>)")
-    p.add_argument("--workers", type=int, default=None, help="worker processes (default: cores)")
+    p.add_argument("--workers", type=int, default=None, help="worker processes (default: number of cores)")
+    p.add_argument("--executor", default="local", help="local (default) or ray")
+    p.add_argument("--address", default=None, help="Ray cluster address (auto or HOST:PORT) with --executor ray")
+    p.add_argument("--collectors", help="collectors of the collection comparison, e.g. kinesthetic,teleop,myplugin")
     add_json_flag(p)
 
 
 def run(args) -> int:
-    import numpy as np
+    from benchmark.pipeline import run_bench
+    from benchmark.pipeline.bench import make_executor
 
-    import benchmark.env as E
-    from benchmark.tasks import TASKS
-    from collectors.oracle import run_oracle
-
-    if args.profile not in EPISODES:
-        raise ValueError(f"unknown profile {args.profile!r}; valid profiles: {', '.join(EPISODES)}")
-    out_dir = Path(args.out or f"runs/{args.profile}")
-    out_dir.mkdir(parents=True, exist_ok=True)
-    print("kinedex-bench: the full pipeline is not implemented yet; running the privileged oracle on "
-          "every task (a solvability check), nothing else.", file=sys.stderr)
-    n = EPISODES[args.profile]
-    rows = []
-    for task in TASKS.names():
-        for hand in TASKS.get(task).hands:
-            env = E.make(task, hand=hand, render=False)
-            res = [run_oracle(env, s) for s in range(n)]
-            rows.append({"task": task, "hand": hand, "episodes": n, "successes": sum(r.success for r in res),
-                         "mean_duration_s": float(np.mean([r.duration_s for r in res]))})
-            print(f"  oracle {task:22s} {hand:8s} {rows[-1]['successes']}/{n}", file=sys.stderr)
-    summary = {"profile": args.profile, "stage": "oracle_only", "oracle": rows}
-    tmp = out_dir / "oracle.json.tmp"
-    tmp.write_text(json.dumps(summary, indent=2))
-    os.replace(tmp, out_dir / "oracle.json")
+    kw = {"address": args.address} if args.executor == "ray" else {}
+    ex = make_executor(args.executor, args.workers, **kw)
+    summary = run_bench(args.profile, out=args.out, executor=ex,
+                        collectors=tuple(c for c in (args.collectors or "").split(",") if c))
     if args.json:
         emit_json(summary)
     else:
-        print(f"wrote {out_dir / 'oracle.json'}")
-    return 0
+        print(f"done: {summary['done']}/{summary['jobs']} jobs ({summary['reused']} reused, {summary['failed']} failed,"
+              f" {summary['skipped']} skipped) in {summary['wall_s']} s; report: {summary['report']}")
+    return 0 if summary["failed"] == 0 and summary["skipped"] == 0 else 1

@@ -1,0 +1,147 @@
+"""Jobs: pure functions of (params, inputs) with content-hash keys and atomic outputs.
+
+A job's key is the sha256 of its kind, its parameters, the keys of the jobs it depends on and the
+pipeline's code version, so the same work is never done twice and changed inputs are never mixed
+with old outputs. Each job writes into ``<run>/jobs/<kind>/<key>.work/`` and, when its function
+returns, the folder is renamed to ``<key>/`` with ``result.json`` inside — a rename is atomic, so
+an interrupted job leaves at most a ``.work`` folder, which a rerun reuses (training resumes from
+its last checkpoint there) or clears.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+#: bump when a stage's outputs change meaning; part of every key
+PIPELINE_VERSION = "1"
+
+STAGES: dict[str, Callable[..., dict]] = {}
+
+
+def stage(kind: str):
+    """Register ``fn(params, inputs, work_dir) -> dict`` as the function of jobs of ``kind``.
+    ``inputs`` maps each dependency's job id to its output folder and result dict."""
+    def add(fn):
+        STAGES[kind] = fn
+        return fn
+    return add
+
+
+def _canonical(obj: Any) -> Any:
+    if isinstance(obj, dict):
+        return {str(k): _canonical(v) for k, v in sorted(obj.items())}
+    if isinstance(obj, (list, tuple)):
+        return [_canonical(v) for v in obj]
+    if isinstance(obj, float) and obj.is_integer():
+        return int(obj)
+    return obj
+
+
+@dataclass
+class Job:
+    """One unit of work. ``id`` is a readable name unique in a plan; ``key`` the content hash."""
+
+    id: str
+    kind: str
+    params: dict
+    deps: tuple[str, ...] = ()
+    resources: dict = field(default_factory=lambda: {"cpu": 1})
+    tags: dict = field(default_factory=dict)     # reporting labels (study, param, ...): not part of the key
+    key: str = ""
+
+    def compute_key(self, dep_keys: list[str]) -> str:
+        blob = json.dumps({"kind": self.kind, "params": _canonical(self.params), "deps": sorted(dep_keys),
+                           "version": PIPELINE_VERSION}, sort_keys=True)
+        self.key = hashlib.sha256(blob.encode()).hexdigest()[:20]
+        return self.key
+
+
+def assign_keys(jobs: list[Job]) -> dict[str, Job]:
+    """Key every job (dependencies first). Raises on unknown dependencies or cycles."""
+    by_id = {j.id: j for j in jobs}
+    if len(by_id) != len(jobs):
+        raise ValueError("job ids must be unique")
+    done: set[str] = set()
+    visiting: set[str] = set()
+
+    def visit(j: Job):
+        if j.id in done:
+            return
+        if j.id in visiting:
+            raise ValueError(f"dependency cycle at job {j.id}")
+        visiting.add(j.id)
+        for d in j.deps:
+            if d not in by_id:
+                raise ValueError(f"job {j.id} depends on unknown job {d}")
+            visit(by_id[d])
+        j.compute_key([by_id[d].key for d in j.deps])
+        visiting.discard(j.id)
+        done.add(j.id)
+
+    for j in jobs:
+        visit(j)
+    return by_id
+
+
+class JobStore:
+    """Where job outputs live: ``<run>/jobs/<kind>/<key>/`` with ``result.json``."""
+
+    def __init__(self, run_dir: str | Path):
+        self.root = Path(run_dir) / "jobs"
+
+    def out_dir(self, job: Job) -> Path:
+        return self.root / job.kind / job.key
+
+    def work_dir(self, job: Job) -> Path:
+        return self.root / job.kind / f"{job.key}.work"
+
+    def is_done(self, job: Job) -> bool:
+        return (self.out_dir(job) / "result.json").exists()
+
+    def result(self, job: Job) -> dict:
+        return json.loads((self.out_dir(job) / "result.json").read_text())
+
+    def commit(self, job: Job, result: dict) -> None:
+        work = self.work_dir(job)
+        tmp = work / "result.json.tmp"
+        tmp.write_text(json.dumps({"job": job.id, "kind": job.kind, "key": job.key, "params": job.params,
+                                   "result": result}, indent=1, default=_json_default))
+        os.replace(tmp, work / "result.json")
+        final = self.out_dir(job)
+        if final.exists():  # a concurrent duplicate finished first: keep it
+            shutil.rmtree(work, ignore_errors=True)
+            return
+        os.replace(work, final)
+
+
+def _json_default(o):
+    import numpy as np
+
+    if isinstance(o, np.generic):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, Path):
+        return str(o)
+    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+
+def run_job(run_dir: str, job: Job, inputs: dict[str, dict]) -> dict:
+    """Execute one job in this process (used by every executor). Returns its result dict."""
+    store = JobStore(run_dir)
+    if store.is_done(job):
+        return store.result(job)["result"]
+    work = store.work_dir(job)
+    work.mkdir(parents=True, exist_ok=True)
+    if job.kind not in STAGES:
+        from . import stages  # noqa: F401  (registers the stage functions in worker processes)
+    result = STAGES[job.kind](job.params, inputs, work)
+    store.commit(job, result)
+    return result

@@ -1,0 +1,128 @@
+"""The benchmark as a job graph, built from a profile (pure data in, jobs out).
+
+1. collection comparison: kinesthetic vs teleop (and plugins) with the Inspire hand;
+2. policy study: kinesthetic XHand demos -> preprocess -> train full / no_tactile / no_inpainting
+   -> evaluate every variant (no_force_control reuses full's checkpoint) on paired seeds;
+3. policies trained on teleop vs kinesthetic demos (Inspire), and an operator sensitivity sweep.
+Identical work (same task, hand, collector, operator, seeds) is one job, whichever study asks.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from policies.variants import get_variant
+
+from .jobs import Job, assign_keys
+from .profiles import Profile
+
+
+def _blocks(n: int, size: int, seed0: int = 0) -> list[list[int]]:
+    """Seeds seed0 .. seed0+n-1 in aligned blocks of ``size`` (so that runs with different counts
+    share their common blocks)."""
+    return [list(range(seed0 + b, seed0 + min(b + size, n))) for b in range(0, n, size)]
+
+
+@dataclass
+class Plan:
+    profile: Profile
+    jobs: list[Job] = field(default_factory=list)
+    expected: dict = field(default_factory=dict)
+
+    def add(self, job: Job) -> str:
+        for j in self.jobs:
+            if j.id == job.id:
+                j.tags.setdefault("also", []).append(job.tags)
+                return j.id
+        self.jobs.append(job)
+        return job.id
+
+
+def _collect(plan: Plan, task, hand, collector, n, operator=None, tags=None) -> list[str]:
+    p = plan.profile
+    ids = []
+    op = dict(operator or {})
+    op_id = ",".join(f"{k}={v}" for k, v in sorted(op.items()))
+    for seeds in _blocks(n, p.attempts_per_job, p.collect_seed0):
+        jid = f"collect/{task}/{hand}/{collector}/{op_id or 'default'}/{seeds[0]}-{seeds[-1]}"
+        ids.append(plan.add(Job(jid, "collect", {"task": task, "hand": hand, "collector": collector, "operator": op,
+                                                 "seeds": seeds, "height": p.height, "width": p.width},
+                                tags=dict(tags or {}))))
+    return ids
+
+
+def _preprocess(plan: Plan, deps: list[str], task, hand, collector) -> str:
+    p = plan.profile
+    return plan.add(Job(f"preprocess/{task}/{hand}/{collector}", "preprocess",
+                        {"segmenter": p.segmenter, "segmenter_params": p.segmenter_params, "inpainter": p.inpainter},
+                        tuple(deps)))
+
+
+def _train(plan: Plan, prep: str, task, hand, collector, variant) -> str:
+    p = plan.profile
+    params = {"variant": variant, "preset": p.policy_preset, "overrides": p.policy_overrides,
+              "steps": p.train_steps, "epochs": p.train_epochs, "seed": p.train_seed}
+    return plan.add(Job(f"train/{task}/{hand}/{collector}/{variant}", "train", params, (prep,),
+                        resources={"cpu": 1, "gpu": 1}))
+
+
+def _eval(plan: Plan, train_id: str, task, hand, collector, variant, study) -> list[str]:
+    p = plan.profile
+    ids = []
+    for seeds in _blocks(p.eval_trials, p.trials_per_job, p.eval_seed0):
+        jid = f"eval/{study}/{task}/{hand}/{collector}/{variant}/{seeds[0]}-{seeds[-1]}"
+        ids.append(plan.add(Job(jid, "eval", {"variant": variant, "seeds": seeds, "max_s": p.eval_max_s}, (train_id,),
+                                tags={"study": study, "collector": collector})))
+    return ids
+
+
+def build_plan(profile: Profile, extra_collectors: tuple[str, ...] = ()) -> Plan:
+    p = profile
+    plan = Plan(p)
+    collectors = tuple(dict.fromkeys(p.collectors + tuple(extra_collectors)))
+    # 1. collection comparison
+    for task in p.collection_tasks:
+        for c in collectors:
+            _collect(plan, task, p.collection_hand, c, p.collection_attempts, tags={"study": "collection"})
+    # 2. policy study
+    for task in p.policy_tasks:
+        demos = _collect(plan, task, p.policy_hand, p.policy_collector, p.demos_for(task), tags={"study": "demos"})
+        prep = _preprocess(plan, demos, task, p.policy_hand, p.policy_collector)
+        plan.add(Job(f"quality/{task}", "quality", {"task": task, "segmenters": list(p.quality_segmenters),
+                                                   "inpainters": list(p.quality_inpainters),
+                                                   "episodes": p.quality_episodes}, (demos[0],)))
+        trained = {}
+        for v in p.variants:
+            cv = get_variant(v).checkpoint_variant
+            if cv not in trained:
+                trained[cv] = _train(plan, prep, task, p.policy_hand, p.policy_collector, cv)
+            _eval(plan, trained[cv], task, p.policy_hand, p.policy_collector, v, "policy")
+    # 3a. policies from teleop vs kinesthetic demos
+    for task in p.tvk_tasks:
+        for c in p.tvk_collectors:
+            demos = _collect(plan, task, p.collection_hand, c, p.demos_for(task), tags={"study": "demos"})
+            prep = _preprocess(plan, demos, task, p.collection_hand, c)
+            tr = _train(plan, prep, task, p.collection_hand, c, "full")
+            _eval(plan, tr, task, p.collection_hand, c, "full", "teleop_vs_kinesthetic")
+    # 3b. sweep
+    if p.sweep is not None:
+        s = p.sweep
+        for value in s.values:
+            _collect(plan, s.task, s.hand, s.collector, s.attempts, operator={s.param: value},
+                     tags={"study": "sweep", "param": s.param, "value": value})
+    assign_keys(plan.jobs)
+    plan.expected = {
+        "studies": {
+            "collection": {"tasks": list(p.collection_tasks), "collectors": list(collectors),
+                           "trials_per_cell": p.collection_attempts},
+            "policy": {"tasks": list(p.policy_tasks), "variants": list(p.variants),
+                       "collectors": [p.policy_collector], "trials_per_cell": p.eval_trials},
+            "teleop_vs_kinesthetic": {"tasks": list(p.tvk_tasks), "collectors": list(p.tvk_collectors),
+                                      "variants": ["full"], "trials_per_cell": p.eval_trials},
+            **({"sweep": {"tasks": [p.sweep.task], "collectors": [p.sweep.collector],
+                          "params": {p.sweep.param: list(p.sweep.values)},
+                          "trials_per_cell": p.sweep.attempts}} if p.sweep else {}),
+            "inpainting": {"tasks": list(p.policy_tasks)},
+        }
+    }
+    return plan

@@ -1,0 +1,109 @@
+"""Profiles: one object decides every count and size of a benchmark run. Profiles are data.
+
+* ``smoke`` — CI: one task per study, a couple of attempts, a tiny network, a few minutes.
+* ``quick`` — ``make bench``: every task, every collector, every variant at reduced counts, sized
+  for a 2-core laptop (see the README for the measured wall time).
+* ``paper`` — the paper's counts: 20 collection attempts, ~100 demos per task (150 for toothpaste
+  and syringe), 500 epochs, 20 evaluation trials, 240x320 frames, ResNet-18 encoders; for a GPU
+  or a cluster.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+from benchmark.registry import Registry
+
+NINE_TASKS = ("bottle_picking", "cup_picking", "egg_picking", "cap_twisting", "nut_tightening", "peg_insertion",
+              "charger_plugging", "toothpaste_squeezing", "syringe_pressing")
+COLLECTION_TASKS = ("bottle_picking", "cup_picking", "cap_twisting", "charger_plugging", "syringe_pressing")
+VARIANTS = ("full", "no_force_control", "no_tactile", "no_inpainting")
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    task: str = "bottle_picking"
+    hand: str = "inspire"
+    collector: str = "teleop"
+    param: str = "operator.video_delay_ms"
+    values: tuple = (0, 100, 200, 400)
+    attempts: int = 5
+
+
+@dataclass(frozen=True)
+class Profile:
+    name: str
+    # 1. collection comparison (Inspire hand)
+    collection_tasks: tuple[str, ...] = COLLECTION_TASKS
+    collection_hand: str = "inspire"
+    collectors: tuple[str, ...] = ("kinesthetic", "teleop")
+    collection_attempts: int = 20
+    # 2. policy study (XHand, kinesthetic demos)
+    policy_tasks: tuple[str, ...] = NINE_TASKS
+    policy_hand: str = "xhand"
+    policy_collector: str = "kinesthetic"
+    demos: int = 100                                   # attempts collected per task for training
+    demos_by_task: dict = field(default_factory=dict)  # per-task overrides
+    variants: tuple[str, ...] = VARIANTS
+    eval_trials: int = 20
+    eval_max_s: float | None = None                    # cap on the evaluation episode (None: task's own)
+    # 3a. policies from teleop vs kinesthetic demos (Inspire)
+    tvk_tasks: tuple[str, ...] = COLLECTION_TASKS
+    tvk_collectors: tuple[str, ...] = ("kinesthetic", "teleop")
+    # 3b. operator sensitivity sweep
+    sweep: SweepSpec | None = field(default_factory=SweepSpec)
+    # data and learning
+    height: int = 240
+    width: int = 320
+    segmenter: str = "oracle"
+    segmenter_params: dict = field(default_factory=lambda: {"dilation_px": 2, "boundary_noise_px": 1.0})
+    inpainter: str = "temporal"
+    quality_inpainters: tuple[str, ...] = ("telea", "temporal")
+    quality_segmenters: tuple[str, ...] = ("oracle", "skin")
+    quality_episodes: int = 3
+    policy_preset: str = "paper"
+    policy_overrides: dict = field(default_factory=dict)
+    train_epochs: int | None = 500
+    train_steps: int | None = None
+    train_seed: int = 0
+    # scheduling
+    attempts_per_job: int = 5                          # collection attempts per job (parallel unit)
+    trials_per_job: int = 5                            # evaluation trials per job
+    eval_seed0: int = 10_000                           # evaluation seeds, paired across variants
+    collect_seed0: int = 0
+
+    def demos_for(self, task: str) -> int:
+        return int(self.demos_by_task.get(task, self.demos))
+
+    def replace(self, **kw) -> Profile:
+        return dataclasses.replace(self, **kw)
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+PROFILES: Registry[Profile] = Registry("profile")
+
+PROFILES.register("paper", Profile(
+    name="paper", demos_by_task={"toothpaste_squeezing": 150, "syringe_pressing": 150},
+    sweep=SweepSpec(attempts=20, values=(0, 50, 100, 200, 400))))
+
+PROFILES.register("quick", Profile(
+    name="quick", collection_attempts=5, demos=8, eval_trials=5, eval_max_s=20.0,
+    height=48, width=64, policy_preset="quick",
+    policy_overrides={"image_shape": (48, 64), "down_dims": (32, 64, 128), "batch_size": 32,
+                      "warmup_steps": 50},
+    train_epochs=None, train_steps=300, quality_episodes=2,
+    sweep=SweepSpec(attempts=3, values=(0, 200, 400)), attempts_per_job=4, trials_per_job=5))
+
+PROFILES.register("smoke", Profile(
+    name="smoke", collection_tasks=("bottle_picking",), collection_attempts=2,
+    policy_tasks=("bottle_picking",), demos=2, eval_trials=1, eval_max_s=3.0,
+    tvk_tasks=("bottle_picking",), sweep=SweepSpec(attempts=1, values=(0, 400)),
+    height=32, width=48, policy_preset="tiny", policy_overrides={"image_shape": (32, 48)},
+    train_epochs=None, train_steps=2, quality_episodes=1, attempts_per_job=2, trials_per_job=1))
+
+
+def get_profile(name: str) -> Profile:
+    return PROFILES.get(name)

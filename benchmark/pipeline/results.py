@@ -1,0 +1,97 @@
+"""Turns finished jobs into the tidy results the reports read (``<run>/results/``):
+``trials.csv`` (one row per trial), ``force_traces/``, ``inpainting_quality.csv``,
+``expected.json``, ``run_info.json``, and ``failures.json`` for jobs that did not finish."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+from pathlib import Path
+
+import pandas as pd
+
+from .jobs import Job, JobStore
+
+
+def _tags(job: Job) -> list[dict]:
+    return [job.tags] + list(job.tags.get("also", []))
+
+
+def _row(study, task, hand, collector, variant, seed, success, reason, duration, param="", value=""):
+    pv = f"{param}={value}/" if param else ""
+    return {"study": study, "task": task, "hand": hand, "collector": collector, "variant": variant,
+            "seed": int(seed), "success": bool(success), "failure_reason": "" if success else (reason or "unknown"),
+            "duration_s": float(duration), "param": param, "value": value,
+            "trial_id": f"{study}/{task}/{hand}/{collector}/{variant or '-'}/{pv}{seed}"}
+
+
+def gather(run_dir: str | Path, jobs: list[Job], done: dict[str, dict]) -> pd.DataFrame:
+    rows = []
+    for j in jobs:
+        if j.id not in done:
+            continue
+        r = done[j.id]
+        if j.kind == "collect":
+            for t in _tags(j):
+                if t.get("study") in ("collection", "sweep"):
+                    for a in r["attempts"]:
+                        if a["seed"] in j.params["seeds"]:
+                            rows.append(_row(t["study"], j.params["task"], j.params["hand"], j.params["collector"], "",
+                                             a["seed"], a["success"], a["failure_reason"], a["duration_s"],
+                                             t.get("param", ""), t.get("value", "")))
+        elif j.kind == "eval":
+            for tr in r["trials"]:
+                rows.append(_row(j.tags["study"], r["task"], r["hand"], r["collector"], r["variant"], tr["seed"],
+                                 tr["success"], tr["failure_reason"], tr["duration_s"]))
+    cols = ["study", "task", "hand", "collector", "variant", "seed", "success", "failure_reason", "duration_s",
+            "param", "value", "trial_id"]
+    return pd.DataFrame(rows, columns=cols).drop_duplicates("trial_id")
+
+
+def write_results(run_dir: str | Path, profile, plan, outcome) -> Path:
+    run = Path(run_dir)
+    res = run / "results"
+    tmp = run / "results.tmp"
+    shutil.rmtree(tmp, ignore_errors=True)
+    (tmp / "force_traces").mkdir(parents=True)
+    store = JobStore(run)
+    trials = gather(run, plan.jobs, outcome.done)
+    trials.to_csv(tmp / "trials.csv", index=False)
+    quality = []
+    for j in plan.jobs:
+        if j.id in outcome.done and j.kind == "quality":
+            quality += outcome.done[j.id]["rows"]
+        if j.id in outcome.done and j.kind == "eval" and j.tags.get("study") == "policy":
+            r = outcome.done[j.id]
+            for npz in (store.out_dir(j) / "traces").glob("*.npz"):
+                shutil.copy(npz, tmp / "force_traces" / f"{r['task']}__{r['variant']}__{npz.stem}.npz")
+    if quality:
+        pd.DataFrame(quality).to_csv(tmp / "inpainting_quality.csv", index=False)
+    (tmp / "expected.json").write_text(json.dumps(plan.expected, indent=1))
+    (tmp / "failures.json").write_text(json.dumps({"failed": outcome.failed, "skipped": outcome.skipped}, indent=1))
+    (tmp / "run_info.json").write_text(json.dumps(_run_info(profile, outcome), indent=1, default=str))
+    if res.exists():
+        old = run / "results.old"
+        shutil.rmtree(old, ignore_errors=True)
+        os.replace(res, old)
+        os.replace(tmp, res)
+        shutil.rmtree(old, ignore_errors=True)
+    else:
+        os.replace(tmp, res)
+    return res
+
+
+def _run_info(profile, outcome) -> dict:
+    from benchmark import __version__
+
+    try:
+        commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5,
+                                cwd=Path(__file__).parent).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        commit = ""
+    return {"profile": profile.name, "package_version": __version__, "git_commit": commit,
+            "jobs_done": len(outcome.done), "jobs_reused": outcome.reused, "jobs_failed": len(outcome.failed),
+            "jobs_skipped": len(outcome.skipped), "wall_s": outcome.wall_s, "cpus": os.cpu_count(),
+            "profile_settings": profile.to_dict()}

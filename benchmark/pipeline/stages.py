@@ -1,0 +1,180 @@
+"""The stage functions: collect -> preprocess (and inpainting quality) -> train -> evaluate.
+
+Each is ``fn(params, inputs, work_dir) -> result`` (see :mod:`benchmark.pipeline.jobs`): it reads
+only its parameters and its inputs' folders, and writes only into ``work_dir``.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+from .jobs import stage
+
+STORE = "episodes.zarr"
+
+
+def _only(inputs: dict) -> dict:
+    if len(inputs) != 1:
+        raise ValueError(f"expected exactly one input, got {len(inputs)}")
+    return next(iter(inputs.values()))
+
+
+@stage("collect")
+def collect(params: dict, inputs: dict, work: Path) -> dict:
+    """Collection attempts of one (task, hand, collector, operator overrides) on a block of seeds."""
+    from benchmark.dataset import EpisodeStore
+    from collectors import make_collection_env, make_collector
+
+    collector = make_collector(params["collector"], params.get("operator") or {})
+    env = make_collection_env(collector, params["task"], params["hand"], params["height"], params["width"])
+    path = work / STORE
+    store = EpisodeStore.open(path, "a") if path.exists() else EpisodeStore.create(path)
+    have = {int(m["seed"]) for m in store.metas()}
+    for seed in params["seeds"]:
+        if seed not in have:   # an interrupted job resumes after its last committed attempt
+            store.append(collector.collect(env, params["task"], int(seed)))
+    attempts = [{"seed": int(m["seed"]), "success": bool(m["success"]), "failure_reason": m.get("failure_reason") or "",
+                 "duration_s": float(m["duration_s"])} for m in store.metas()]
+    env.close()
+    return {"store": STORE, "attempts": attempts}
+
+
+@stage("preprocess")
+def preprocess(params: dict, inputs: dict, work: Path) -> dict:
+    """Merge the collect blocks of one task into one store and add inpainted frames
+    (``<cam>_rgb_inpainted``) with the profile's segmenter and inpainter."""
+    from collectors.recording import SimReplayContext
+
+    from benchmark.dataset import EpisodeStore
+    from benchmark.preprocess import make_inpainter, make_segmenter, preprocess_episode
+
+    out_path = work / STORE
+    if out_path.exists():        # an interrupted merge is redone from scratch
+        import shutil
+
+        shutil.rmtree(out_path)
+    seg = make_segmenter(params["segmenter"], **params.get("segmenter_params", {}))
+    inp = make_inpainter(params["inpainter"])
+    out = None
+    n = k = 0
+    def first_seed(dep):
+        attempts = inputs[dep]["result"]["attempts"]
+        return attempts[0]["seed"] if attempts else 0
+
+    for dep in sorted(inputs, key=first_seed):
+        src = EpisodeStore.open(Path(inputs[dep]["dir"]) / STORE)
+        for i in range(len(src)):
+            ep = src.get_episode(i)
+            frames = {v: ep.data[f"{v}_rgb"] for v in ("front", "wrist")}
+            if ep.data.get("operator_mask_front") is not None and ep.data["operator_mask_front"].any():
+                ctx = SimReplayContext(ep, seed=int(ep.meta["seed"]))
+                filled, _ = preprocess_episode(frames, seg, inp, ctx)
+            else:
+                filled = frames
+            for v in frames:
+                ep.data[f"{v}_rgb_inpainted"] = np.ascontiguousarray(filled[v])
+            ep.meta.setdefault("extra", {})["preprocess"] = {"segmenter": params["segmenter"],
+                                                             "inpainter": params["inpainter"]}
+            if out is None:
+                out = EpisodeStore.create(out_path, attrs=src.attrs)
+            out.append(ep)
+            n += 1
+            k += bool(ep.meta["success"])
+    return {"store": STORE, "episodes": n, "successes": k}
+
+
+@stage("quality")
+def quality(params: dict, inputs: dict, work: Path) -> dict:
+    """Inpainting quality against the clean re-render, per segmenter x inpainter x view."""
+    from collectors.recording import SimReplayContext
+
+    from benchmark.dataset import EpisodeStore
+    from benchmark.preprocess import make_inpainter, make_segmenter
+    from benchmark.preprocess.quality import aggregate_episodes, evaluate_episode
+
+    src = EpisodeStore.open(Path(_only(inputs)["dir"]) / STORE)
+    rows = []
+    idx = list(range(min(len(src), params["episodes"])))
+    for seg_name in params["segmenters"]:
+        for inp_name in params["inpainters"]:
+            seg, inp = make_segmenter(seg_name), make_inpainter(inp_name)
+            results = []
+            for i in idx:
+                ep = src.get_episode(i)
+                ctx = SimReplayContext(ep, seed=int(ep.meta["seed"]))
+                frames, clean, masks, oracle, filled = {}, {}, {}, {}, {}
+                for v in ("front", "wrist"):
+                    frames[v] = ep.data[f"{v}_rgb"]
+                    clean[v] = ctx.render_clean(v)
+                    oracle[v] = ctx.operator_mask(v)
+                    masks[v] = seg.segment(frames[v], ctx, view=v)
+                    filled[v] = inp.inpaint(frames[v], masks[v], ctx, view=v)
+                results.append(evaluate_episode(frames, clean, masks, oracle, filled))
+            agg = aggregate_episodes(results)
+            for v in ("front", "wrist"):
+                rows.append({"task": params["task"], "segmenter": seg_name, "inpainter": inp_name, "view": v,
+                             **{m: float(agg[m][v]) for m in ("psnr_masked", "ssim_masked", "psnr_full",
+                                                              "ssim_full", "mask_iou")},
+                             "frames": int(sum(r["n_frames"][v] for r in results))})
+    return {"rows": rows}
+
+
+@stage("train")
+def train(params: dict, inputs: dict, work: Path) -> dict:
+    """Train one variant on one preprocessed store; resumes from ``work/last.pt`` if interrupted."""
+    from benchmark.dataset import EpisodeStore
+    from policies.diffusion.configuration import make_config
+    from policies.trainer import Trainer
+    from policies.variants import get_variant
+
+    src = EpisodeStore.open(Path(_only(inputs)["dir"]) / STORE)
+    variant = get_variant(params["variant"])
+    cfg = make_config(params["preset"], **{k: tuple(v) if isinstance(v, list) else v
+                                           for k, v in params.get("overrides", {}).items()})
+    keys = [k for k in src.keys if k in set(cfg.obs_keys) | {"action"} or k.endswith("_rgb_inpainted")]
+    arrays, ends = src.training_arrays(keys, success_only=True)
+    if len(ends) == 0:
+        raise ValueError(f"no successful demonstrations to train on in {src.path if hasattr(src, 'path') else src}")
+    meta0 = src.episode_meta(src.indices(success_only=True)[0])
+    trainer = Trainer(cfg, arrays, ends, work, variant, seed=params.get("seed", 0), max_steps=params.get("steps"),
+                      num_epochs=params.get("epochs"), checkpoint_every=params.get("checkpoint_every", 200),
+                      progress=False, metadata={"task": meta0["task"], "hand": meta0["hand"],
+                                                "collector": meta0["collector"], "demos": int(len(ends)),
+                                                "height": int(arrays["front_rgb"].shape[1]),
+                                                "width": int(arrays["front_rgb"].shape[2])})
+    res = trainer.train(resume=(work / "last.pt").exists())
+    return {"checkpoint": "last.pt", "steps": res.step, "demos": int(len(ends)),
+            "final_loss": float(res.losses[-1]) if res.losses else None}
+
+
+@stage("eval")
+def evaluate(params: dict, inputs: dict, work: Path) -> dict:
+    """Evaluate a checkpoint for a block of paired seeds; keeps predicted vs sensed force traces."""
+    import benchmark.env as E
+    from policies.checkpoint import load_policy
+    from policies.ensembling import TemporalEnsembler
+    from policies.rollout import run_policy_episode
+    from policies.variants import get_variant
+
+    variant = get_variant(params["variant"])
+    ckpt = Path(_only(inputs)["dir"]) / _only(inputs)["result"]["checkpoint"]
+    policy = load_policy(ckpt)
+    meta = policy.checkpoint_info["metadata"]
+    env = E.make(meta["task"], hand=meta["hand"], height=meta["height"], width=meta["width"],
+                 force_control=variant.force_control)
+    max_s = params.get("max_s") or env.task.params.max_duration_s
+    (work / "traces").mkdir(exist_ok=True)
+    trials = []
+    for seed in params["seeds"]:
+        r = run_policy_episode(env, policy, variant, int(seed), max_steps=int(round(max_s * 10)),
+                               ensembler=TemporalEnsembler.from_adaptation_rate(-0.01))
+        np.savez_compressed(work / "traces" / f"{seed}.npz", t=np.arange(len(r["sensed_force"])) / 10.0,
+                            predicted=r["predicted_force"], sensed=r["sensed_force"])
+        trials.append({"seed": int(seed), "success": r["success"], "failure_reason": r["failure_reason"] or "",
+                       "duration_s": r["steps"] / 10.0})
+    env.close()
+    return {"trials": trials, "task": meta["task"], "hand": meta["hand"], "collector": meta["collector"],
+            "variant": variant.name, "pid": os.getpid()}
