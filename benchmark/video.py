@@ -30,3 +30,38 @@ class VideoWriter:
         if self._w is not None:
             self._w.release()
             self._w = None
+
+
+class FrameRecorder:
+    """Wraps an env and keeps a front-view frame after every reset/step (for videos)."""
+
+    def __init__(self, env, height: int = 240, width: int = 320, camera: str = "front"):
+        from benchmark.sim.cameras import Cameras
+
+        self.env = env
+        self.camera = camera
+        self.cams = Cameras(env.world.model, height, width, (camera,))
+        self.frames: list[np.ndarray] = []
+
+    def _grab(self) -> None:
+        self.frames.append(self.cams.rgb(self.env.world.data)[self.camera])
+
+    def reset(self, **kw):
+        out = self.env.reset(**kw)
+        self.frames = []
+        self._grab()
+        return out
+
+    def step(self, action):
+        out = self.env.step(action)
+        self._grab()
+        return out
+
+    def save(self, path, caption: str | None = None, fps: int = 10) -> None:
+        w = VideoWriter(path, fps=fps)
+        for f in self.frames:
+            w.write(f, caption=caption)
+        w.close()
+
+    def __getattr__(self, name):
+        return getattr(self.env, name)
