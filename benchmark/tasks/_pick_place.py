@@ -1,0 +1,423 @@
+"""Shared pieces of the pick-and-place tasks (``bottle_picking``, ``cup_picking``, ``egg_picking``):
+contact sensors between an object and the hand read without a Python loop over contacts, a
+release check, the target-zone sampler and the common pick-and-place skill.
+
+Private module (leading underscore): not imported as a task by ``benchmark.tasks``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from benchmark.sim.robots import HandSpec
+
+from .base import Percept, Phase, SceneState, Skill
+from .common import top_grasp
+
+OBJ = mujoco.mjtObj
+# contact sensor ``intprm``: (dataspec bits, reduce, num); dataspec bits: found 1, force 2
+FOUND, FORCE = 1, 2
+REDUCE_MINDIST, REDUCE_MAXFORCE, REDUCE_NETFORCE = 1, 2, 3
+
+
+def keep_visual_geoms(spec: mujoco.MjSpec) -> None:
+    """The robot URDF sets ``discardvisual="true"``, which would drop every geom with
+    contype = conaffinity = 0 at compile time (target markers, the water inside the bottle with
+    its mass). The URDF has collision geoms only, so keeping visual geoms changes nothing else."""
+    spec.compiler.discardvisual = False
+
+
+@dataclass
+class HandReach:
+    """Where each fingertip pad is along the grasp synergy, in the tcp frame: ``pos[f, i]`` is
+    the centre of finger ``f``'s pad face at closure ``closures[i]`` (the pad's contact patch),
+    ``normal[f, i]`` its outward normal. The operator's knowledge of their own hand, computed
+    once per hand from the compiled model: no scene state is involved."""
+
+    closures: np.ndarray      # (n,)
+    pos: np.ndarray           # (5, n, 3)
+    normal: np.ndarray        # (5, n, 3)
+
+    def world(self, tcp_pos, tcp_rot) -> tuple[np.ndarray, np.ndarray]:
+        """Pad centres and normals in the world for a tcp pose: (5, n, 3) each."""
+        return np.asarray(tcp_pos) + self.pos @ np.asarray(tcp_rot).T, self.normal @ np.asarray(tcp_rot).T
+
+    def contact_closure(self, tcp_pos, tcp_rot, sdf: Callable[[np.ndarray], np.ndarray],
+                        margin: float = 0.0) -> np.ndarray:
+        """Per finger, the first closure at which its pad centre reaches the surface given by
+        the signed distance ``sdf(points (..., 3)) -> (...)`` (m, negative inside), shifted by
+        ``margin`` (m, positive = stop that far outside); 1.0 where it never does."""
+        p, _ = self.world(tcp_pos, tcp_rot)
+        d = sdf(p) - margin                               # (5, n)
+        out = np.ones(len(p))
+        for f in range(len(p)):
+            hit = np.flatnonzero(d[f] <= 0.0)
+            if len(hit):
+                i = hit[0]
+                if i == 0:
+                    out[f] = 0.0
+                else:   # linear interpolation between the grid points around the crossing
+                    d0, d1 = d[f, i - 1], d[f, i]
+                    out[f] = self.closures[i - 1] + (self.closures[i] - self.closures[i - 1]) * d0 / (d0 - d1)
+        return out
+
+
+_REACH: dict[str, HandReach] = {}
+
+
+def hand_reach(model: mujoco.MjModel, hand: HandSpec, n: int = 101) -> HandReach:
+    """The :class:`HandReach` table of ``hand`` (cached per hand), from kinematics only."""
+    if hand.name in _REACH:
+        return _REACH[hand.name]
+    from benchmark.sim.robots import FINGERS, panda
+
+    from .base import closure_to_ctrl
+    d = mujoco.MjData(model)
+    for name, q in zip(panda.JOINT_NAMES, panda.HOME):
+        d.qpos[model.jnt_qposadr[model.joint(name).id]] = q
+    tcp = model.site("tcp").id
+    pads = [model.site(f"pad_{f}").id for f in FINGERS]
+    cs = np.linspace(0.0, 1.0, n)
+    pos = np.zeros((len(FINGERS), n, 3))
+    nor = np.zeros((len(FINGERS), n, 3))
+    for i, c in enumerate(cs):
+        for a, q in zip(hand.actuators, closure_to_ctrl(hand, np.full(5, c))):
+            d.qpos[model.jnt_qposadr[model.joint(a.joint).id]] = q
+        for joint, src, k, off in hand.couplings:
+            d.qpos[model.jnt_qposadr[model.joint(joint).id]] = (
+                k * d.qpos[model.jnt_qposadr[model.joint(src).id]] + off)
+        mujoco.mj_kinematics(model, d)
+        R = d.site_xmat[tcp].reshape(3, 3)
+        for f, sid in enumerate(pads):
+            pos[f, i] = R.T @ (d.site_xpos[sid] - d.site_xpos[tcp])
+            nor[f, i] = R.T @ d.site_xmat[sid].reshape(3, 3)[:, 0]
+    _REACH[hand.name] = HandReach(cs, pos, nor)
+    return _REACH[hand.name]
+
+
+def cylinder_sdf(axis_xy, radius: float):
+    """Signed distance to a vertical cylinder's side (m)."""
+    a = np.asarray(axis_xy, dtype=float)[:2]
+    return lambda p: np.linalg.norm(p[..., :2] - a, axis=-1) - radius
+
+
+def ellipsoid_sdf(centre, semi_axes, rot=None):
+    """Approximate signed distance to an ellipsoid (first-order, exact on the surface)."""
+    c = np.asarray(centre, dtype=float)
+    s = np.asarray(semi_axes, dtype=float)
+    R = np.eye(3) if rot is None else np.asarray(rot, dtype=float)
+
+    def f(p):
+        q = (p - c) @ R / s
+        k0 = np.linalg.norm(q, axis=-1)
+        k1 = np.linalg.norm(q / s, axis=-1)
+        return k0 * (k0 - 1.0) / np.maximum(k1, 1e-9)
+    return f
+
+
+def add_pair_sensor(spec: mujoco.MjSpec, name: str, subtree1: str, subtree2: str | None = None,
+                    num: int = 1, reduce: int = REDUCE_MAXFORCE, data: int = FOUND | FORCE):
+    """Native contact sensor on the contacts between the subtree of body ``subtree1`` and the
+    subtree of ``subtree2`` (anything when None): ``num`` slots, strongest contacts first."""
+    s = spec.add_sensor(name=name, type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=OBJ.mjOBJ_XBODY,
+                        objname=subtree1)
+    if subtree2 is not None:
+        s.reftype = OBJ.mjOBJ_XBODY
+        s.refname = subtree2
+    s.intprm = np.array([data, reduce, num] + [0] * (len(s.intprm) - 3), dtype=np.int32)
+    return s
+
+
+class ContactReader:
+    """Reads a ``found + force`` contact sensor: number of matching contacts, the normal force of
+    each reported slot, their sum and maximum (N). A slice of ``data.sensordata``: cheap enough
+    for every control tick."""
+
+    def __init__(self, model: mujoco.MjModel, name: str):
+        sid = model.sensor(name).id
+        adr, dim = int(model.sensor_adr[sid]), int(model.sensor_dim[sid])
+        self.num = int(model.sensor_intprm[sid, 2])
+        self.width = dim // self.num
+        self.sl = slice(adr, adr + dim)
+        self.has_force = self.width >= 4
+
+    def _raw(self, data: mujoco.MjData) -> np.ndarray:
+        return data.sensordata[self.sl].reshape(self.num, self.width)
+
+    def count(self, data: mujoco.MjData) -> int:
+        return int(data.sensordata[self.sl.start])
+
+    def normals(self, data: mujoco.MjData) -> np.ndarray:
+        raw = self._raw(data)
+        return np.where(raw[:, 0] > 0, raw[:, 1], 0.0)
+
+    def total(self, data: mujoco.MjData) -> float:
+        """Sum of the normal forces of the reported contacts (N)."""
+        raw = self._raw(data)
+        return float(raw[:, 1].sum()) if raw[0, 0] > 0 else 0.0
+
+    def max(self, data: mujoco.MjData) -> float:
+        """Largest normal force over the matching contacts (N); slot 0 holds it under maxforce."""
+        raw = self._raw(data)
+        return float(raw[0, 1]) if raw[0, 0] > 0 else 0.0
+
+
+def hand_open_fraction(model: mujoco.MjModel, data: mujoco.MjData, hand: HandSpec, qadr: np.ndarray) -> float:
+    """How far the thumb, index and middle actuated joints are from the open posture towards the
+    pinch, 0 (open) .. 1 (closed), the largest over those joints (measured positions)."""
+    lo = np.asarray(hand.open_ctrl)
+    hi = np.asarray(hand.close_ctrl)
+    fingers = np.asarray(hand.actuator_finger)
+    sel = (fingers <= 2) & (np.abs(hi - lo) > 1e-3)
+    q = data.qpos[qadr]
+    return float(np.max((q[sel] - lo[sel]) / (hi[sel] - lo[sel])))
+
+
+def actuated_qadr(model: mujoco.MjModel, hand: HandSpec) -> np.ndarray:
+    return np.array([model.jnt_qposadr[model.joint(a.joint).id] for a in hand.actuators])
+
+
+def sample_pick_place(rng: np.random.Generator, start_lo, start_hi, goal_lo, goal_hi,
+                      dmin: float, dmax: float, tries: int = 200) -> tuple[np.ndarray, np.ndarray]:
+    """Object and target xy, each uniform in its box, with their distance in [dmin, dmax] (m);
+    rejection sampling, deterministic for a given generator state."""
+    for _ in range(tries):
+        a = rng.uniform(start_lo, start_hi)
+        b = rng.uniform(goal_lo, goal_hi)
+        if dmin <= np.linalg.norm(b - a) <= dmax:
+            return a, b
+    d = b - a
+    return a, a + d / np.linalg.norm(d) * 0.5 * (dmin + dmax)
+
+
+def cone_sdf(axis_xy, z0: float, r0: float, z1: float, r1: float):
+    """Approximate signed distance to the side of a vertical truncated cone, radius ``r0`` at
+    height ``z0`` to ``r1`` at ``z1`` (horizontal distance; exact enough for small tapers)."""
+    a = np.asarray(axis_xy, dtype=float)[:2]
+
+    def f(p):
+        t = np.clip((p[..., 2] - z0) / (z1 - z0), 0.0, 1.0)
+        return np.linalg.norm(p[..., :2] - a, axis=-1) - (r0 + t * (r1 - r0))
+    return f
+
+
+class Settle:
+    """Latches how long a condition has held (s), evaluated at the status rate."""
+
+    def __init__(self):
+        self.since: float | None = None
+
+    def __call__(self, cond: bool, t: float) -> float:
+        if not cond:
+            self.since = None
+            return 0.0
+        if self.since is None:
+            self.since = t
+        return t - self.since
+
+
+class PlaceStatus:
+    """Status logic shared by the pick-and-place tasks, on one free object.
+
+    ``lifted`` latches once the object frame rose ``lift_detect`` above where it started;
+    ``dropped`` latches (in ``substep``, a sensor read) when the lifted object is out of the hand
+    ``drop_height`` above its resting height. Once the object is free of the hand and settled for
+    ``release_s``: tilt above ``upright_deg`` is ``tipped``, outside the target (xy farther than
+    ``zone_radius`` or not resting at ``rest_z``) is ``misplaced``, else success when the hand has
+    opened. A tilt above ``fallen_deg`` is ``tipped`` at any time."""
+
+    def __init__(self, model: mujoco.MjModel, body: str, hand_sensor: str, hand: HandSpec, *,
+                 zone_radius: float, upright_deg: float, lift_detect: float, drop_height: float,
+                 fallen_deg: float, release_s: float, rest_tol: float = 0.01):
+        self.bid = model.body(body).id
+        self.free_dadr = int(model.jnt_dofadr[model.body(body).jntadr[0]])
+        self.hand_contact = ContactReader(model, hand_sensor)
+        self.hand = hand
+        self.act_qadr = actuated_qadr(model, hand)
+        self.zone_radius, self.upright_deg, self.fallen_deg = zone_radius, upright_deg, fallen_deg
+        self.lift_detect, self.drop_height, self.release_s, self.rest_tol = (lift_detect, drop_height, release_s,
+                                                                             rest_tol)
+        self._found = self.hand_contact.sl.start
+
+    def reset(self, goal, rest_z: float, start_z: float) -> None:
+        self.goal = np.asarray(goal, dtype=float)
+        self.rest_z = rest_z
+        self.start_z = start_z
+        self.lifted = False
+        self.dropped = False
+        self.released = Settle()
+
+    def substep(self, data: mujoco.MjData) -> None:
+        if self.dropped:
+            return
+        z = data.xpos[self.bid][2]
+        if not self.lifted:
+            self.lifted = z - self.start_z > self.lift_detect
+        elif z - self.rest_z > self.drop_height and data.sensordata[self._found] == 0:
+            self.dropped = True
+
+    def tilt(self, data: mujoco.MjData) -> float:
+        return float(np.degrees(np.arccos(np.clip(data.xmat[self.bid][8], -1.0, 1.0))))
+
+    def in_zone(self, data: mujoco.MjData) -> bool:
+        p = data.xpos[self.bid]
+        return bool(np.linalg.norm(p[:2] - self.goal[:2]) <= self.zone_radius
+                    and abs(p[2] - self.rest_z) < self.rest_tol)
+
+    def free(self, data: mujoco.MjData) -> bool:
+        return self.hand_contact.count(data) == 0
+
+    def status(self, model: mujoco.MjModel, data: mujoco.MjData, t: float) -> str:
+        """running | success | a failure reason."""
+        if self.dropped:
+            return "dropped"
+        tilt = self.tilt(data)
+        if tilt > self.fallen_deg:
+            return "tipped"
+        v = data.qvel[self.free_dadr:self.free_dadr + 6]
+        still = float(np.linalg.norm(v[:3])) < 0.02 and float(np.linalg.norm(v[3:])) < 0.3
+        settled = self.released(self.free(data) and still, t) >= self.release_s
+        if settled and self.lifted:
+            if tilt > self.upright_deg:
+                return "tipped"
+            if not self.in_zone(data):
+                return "misplaced"
+            if hand_open_fraction(model, data, self.hand, self.act_qadr) < 0.35:
+                return "success"
+        return "running"
+
+
+@dataclass
+class PickPlacePlan:
+    """Geometry of a pick-and-place skill, all from the perceived scene.
+
+    ``obj``: the object's key in the scene; ``obj_pos``: its perceived position when planning;
+    ``grasp``: tcp position for the grasp (world); ``yaw``/``pitch``: grasp orientation
+    (``top_grasp``); ``place``: where the object's frame origin should end up (world); ``lift``:
+    height of the lift above the grasp (m); the object is carried with its frame ``carry_clear``
+    above ``place``, lowered to ``place_clear`` above it, then set down slowly to ``place_press``
+    (negative = into the support, a gentle press the stiff arm servo turns into a small force);
+    ``close``/``force``: per-finger closure and grip-force targets (N).
+    """
+
+    obj: str
+    obj_pos: np.ndarray
+    grasp: np.ndarray
+    yaw: float
+    pitch: float
+    place: np.ndarray
+    close: np.ndarray
+    force: np.ndarray
+    lift: float = 0.08
+    approach: float = 0.08
+    carry_clear: float = 0.06
+    place_clear: float = 0.015
+    place_press: float = 0.0
+    retreat: float = 0.08
+    speed: float = 0.2              # m/s, free moves
+    slow: float = 0.06              # m/s, moves near or with the object
+    grasp_hold_s: float = 0.5
+    release_hold_s: float = 0.4
+    grasp_tol: float = 0.006
+    #: per-finger closure at which the pad is expected to touch the object (``HandReach``); the
+    #: hand pre-shapes to just before it and closes the rest in small guarded steps
+    contact: np.ndarray | None = None
+    #: optional extra predicate before lifting (e.g. all three fingers in contact)
+    grasp_done: Callable[[Percept], bool] | None = None
+
+
+TOUCH_N = 0.4     # N, the runner's contact threshold (``RunnerConfig.touch_force``)
+
+
+def guarded_grasp(pos, rot, close, force, contact=None, pre: float = 0.12, step: float = 0.025,
+                  hold_s: float = 0.5, tol: float = 0.02, done=None) -> list[Phase]:
+    """Close the fingers selected by ``close`` (> 0) onto an object and squeeze.
+
+    The runner closes at a fixed rate (0.12 synergy units per policy step) and stops a finger
+    only when it *feels* contact, so a finger may run up to one step past the surface before it
+    stops: on the stiff finger servos that is several newtons of unintended squeeze. Instead the
+    hand pre-shapes to ``pre`` before the predicted contact (``contact``, from the perceived
+    object and the hand's own kinematics), then closes in ``step`` increments (one policy step
+    each; the remaining ones are skipped once every selected finger touches), and only then
+    applies the grip-force targets: the squeeze is ``force`` plus at most one small step."""
+    close = np.asarray(close, dtype=float)
+    force = np.asarray(force, dtype=float)
+    sel = close > 0
+    phases = []
+    if contact is None:
+        start = np.zeros(5)
+    else:
+        start = np.where(sel, np.clip(np.asarray(contact, dtype=float) - pre, 0.0, close), 0.0)
+        phases.append(Phase("preshape", pos, rot, closure=start, tol=tol))
+
+    def all_touch(p: Percept) -> bool:
+        return bool(np.all(p.fingertip_force[sel] > TOUCH_N))
+
+    n = int(np.ceil(float(np.max(close - start)) / step)) if sel.any() else 0
+    for k in range(1, n + 1):
+        c = np.where(sel, np.minimum(start + k * step, close), 0.0)
+        phases.append(Phase(f"close_{k}", pos, rot, closure=c, tol=tol, skip_if=all_touch))
+    phases.append(Phase("grasp", pos, rot, closure=close, grip_force=force, tol=tol, hold_s=hold_s, done=done))
+    return phases
+
+
+def pick_place_skill(plan: PickPlacePlan) -> Skill:
+    """approach above -> descend -> close (guarded, force targets) -> lift -> carry above the
+    target -> lower -> set down -> open -> retreat up.
+
+    The object's offset from the tcp is measured (perceived object position minus tcp) when the
+    lift completes, so the place targets follow where the object actually sits in the hand."""
+    rot = top_grasp(plan.yaw, plan.pitch)
+    g = np.asarray(plan.grasp, dtype=float)
+    place = np.asarray(plan.place, dtype=float)
+    nominal = np.asarray(plan.obj_pos, dtype=float) - g
+    held: dict = {"off": None}
+    close, force = np.asarray(plan.close, float), np.asarray(plan.force, float)
+
+    def lifted(p: Percept) -> bool:
+        held["off"] = p.scene.objects[plan.obj].pos - p.tcp_pos
+        return True
+
+    def offset() -> np.ndarray:
+        return nominal if held["off"] is None else held["off"]
+
+    def over(dz: float):
+        def f(scene: SceneState):
+            return place + np.array([0.0, 0.0, dz]) - offset(), rot
+        return f
+
+    def carry(scene: SceneState):
+        p = over(plan.carry_clear)(scene)[0]
+        p[2] = max(p[2], g[2] + plan.lift)
+        return p, rot
+
+    def latched(key: str, dz: float):
+        def f(scene: SceneState):
+            if key not in held:
+                held[key] = over(plan.place_press)(scene)[0] + [0.0, 0.0, dz]
+            return held[key], rot
+        return f
+
+    grasp = guarded_grasp(g, rot, close, force, plan.contact, hold_s=plan.grasp_hold_s, done=plan.grasp_done)
+    phases = [
+        Phase("approach", g + [0, 0, plan.approach], rot, tol=0.01, speed=plan.speed),
+        Phase("descend", g, rot, tol=plan.grasp_tol, speed=plan.slow * 1.5),
+        *grasp,
+        Phase("lift", g + [0, 0, plan.lift], rot, closure=close, grip_force=force, tol=0.01, speed=plan.slow * 1.5,
+              hold_s=0.3, done=lifted),
+        Phase("carry", g, rot, closure=close, grip_force=force, tol=0.01, speed=plan.speed * 0.75, update=carry),
+        Phase("lower", g, rot, closure=close, grip_force=force, tol=0.006, speed=plan.slow,
+              update=over(plan.place_clear)),
+        Phase("set_down", g, rot, closure=close, grip_force=force, tol=0.004, speed=plan.slow * 0.4,
+              update=over(plan.place_press), hold_s=0.2, timeout_s=4.0),
+        Phase("release", g, rot, tol=0.01, speed=plan.slow, hold_s=plan.release_hold_s,
+              update=latched("release_at", 0.0)),
+        Phase("retreat", g, rot, tol=0.015, speed=plan.speed * 0.5, update=latched("retreat_to", plan.retreat)),
+    ]
+    skill = Skill(phases)
+    skill.held = held      # the measured object offset, for inspection
+    return skill
