@@ -314,6 +314,9 @@ class PickPlacePlan:
     force: np.ndarray
     lift: float = 0.08
     approach: float = 0.08
+    #: descend this far behind the grasp (against the fingers' direction) and slide in level:
+    #: keeps the opened thumb off the object's top on the way down
+    approach_back: float = 0.0
     carry_clear: float = 0.06
     place_clear: float = 0.015
     place_press: float = 0.0
@@ -326,6 +329,8 @@ class PickPlacePlan:
     #: per-finger closure at which the pad is expected to touch the object (``HandReach``); the
     #: hand pre-shapes to just before it and closes the rest in small guarded steps
     contact: np.ndarray | None = None
+    #: the fingers never close more than this past ``contact`` (synergy units; None: up to ``close``)
+    close_margin: float | None = 0.15
     #: optional extra predicate before lifting (e.g. all three fingers in contact)
     grasp_done: Callable[[Percept], bool] | None = None
 
@@ -402,10 +407,19 @@ def pick_place_skill(plan: PickPlacePlan) -> Skill:
             return held[key], rot
         return f
 
+    if plan.contact is not None and plan.close_margin is not None:
+        # never close more than a little past the predicted contact: a finger that loses touch
+        # (the contact slides off its pad onto the link) must not run on and squeeze
+        close = np.where(close > 0, np.minimum(close, np.asarray(plan.contact) + plan.close_margin), 0.0)
     grasp = guarded_grasp(g, rot, close, force, plan.contact, hold_s=plan.grasp_hold_s, done=plan.grasp_done)
+    fwd = rot[:, 2] * [1.0, 1.0, 0.0]
+    back = -plan.approach_back * fwd / max(float(np.linalg.norm(fwd)), 1e-9)
+    reach = [Phase("approach", g + back + [0, 0, plan.approach], rot, tol=0.01, speed=plan.speed),
+             Phase("descend", g + back, rot, tol=plan.grasp_tol, speed=plan.slow * 1.5)]
+    if plan.approach_back > 0:
+        reach.append(Phase("slide_in", g, rot, tol=plan.grasp_tol, speed=plan.slow))
     phases = [
-        Phase("approach", g + [0, 0, plan.approach], rot, tol=0.01, speed=plan.speed),
-        Phase("descend", g, rot, tol=plan.grasp_tol, speed=plan.slow * 1.5),
+        *reach,
         *grasp,
         Phase("lift", g + [0, 0, plan.lift], rot, closure=close, grip_force=force, tol=0.01, speed=plan.slow * 1.5,
               hold_s=0.3, done=lifted),
