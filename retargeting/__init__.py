@@ -1,1 +1,39 @@
-"""kinedex-bench: retargeting."""
+"""kinedex-bench: retargeting — the VR-teleoperation path from a tracked human hand to robot commands.
+
+* ``human_hand``: 21-keypoint human hand model (MediaPipe order), ``TrackedHand`` (Quest-like
+  tracker: noise, delay, rate, dropouts), ``human_params_from_robot`` (pose a human hand from a
+  robot hand configuration).
+* ``vector``: ``VectorRetargeter`` (placo): keypoints -> hand actuator targets.
+* ``clik``: ``CLIK`` (Pinocchio): tcp pose target -> Panda joint positions.
+* ``filters``: ``LowPass``, ``OneEuro``.
+* ``kinematics``: ``HandKinematics`` (robot hand FK in the palm frame, couplings).
+* ``perf``: ``perf_retargeting()`` timings and the comparison with dex-retargeting.
+"""
+
+from .clik import CLIK
+from .filters import LowPass, OneEuro
+from .human_hand import (
+    DEFAULT_HAND,
+    N_KP,
+    N_PARAMS,
+    PARAM_NAMES,
+    RELAXED,
+    HumanHandModel,
+    TrackedHand,
+    TrackingResult,
+    fit_error,
+    human_params_from_robot,
+    joint_angles,
+    keypoints,
+    palm_frame,
+    synthetic_keypoints,
+    tip_vectors,
+)
+from .kinematics import HandKinematics
+from .vector import VectorRetargeter, finger_scales
+
+__all__ = [
+    "CLIK", "DEFAULT_HAND", "HandKinematics", "HumanHandModel", "LowPass", "N_KP", "N_PARAMS", "OneEuro",
+    "PARAM_NAMES", "RELAXED", "TrackedHand", "TrackingResult", "VectorRetargeter", "finger_scales", "fit_error",
+    "human_params_from_robot", "joint_angles", "keypoints", "palm_frame", "synthetic_keypoints", "tip_vectors",
+]
