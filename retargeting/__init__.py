@@ -4,13 +4,13 @@
   tracker: noise, delay, rate, dropouts), ``human_params_from_robot`` (pose a human hand from a
   robot hand configuration).
 * ``vector``: ``VectorRetargeter`` (placo): keypoints -> hand actuator targets.
-* ``clik``: ``CLIK`` (Pinocchio): tcp pose target -> Panda joint positions.
+* ``clik``: ``CLIK`` (Pinocchio): tcp pose target -> Panda joint positions; ``tcp_target`` (keypoints -> tcp pose).
 * ``filters``: ``LowPass``, ``OneEuro``.
 * ``kinematics``: ``HandKinematics`` (robot hand FK in the palm frame, couplings).
 * ``perf``: ``perf_retargeting()`` timings and the comparison with dex-retargeting.
 """
 
-from .clik import CLIK
+from .clik import CLIK, tcp_target
 from .filters import LowPass, OneEuro
 from .human_hand import (
     DEFAULT_HAND,
@@ -35,5 +35,6 @@ from .vector import VectorRetargeter, finger_scales
 __all__ = [
     "CLIK", "DEFAULT_HAND", "HandKinematics", "HumanHandModel", "LowPass", "N_KP", "N_PARAMS", "OneEuro",
     "PARAM_NAMES", "RELAXED", "TrackedHand", "TrackingResult", "VectorRetargeter", "finger_scales", "fit_error",
-    "human_params_from_robot", "joint_angles", "keypoints", "palm_frame", "synthetic_keypoints", "tip_vectors",
+    "human_params_from_robot", "joint_angles", "keypoints", "palm_frame", "synthetic_keypoints", "tcp_target",
+    "tip_vectors",
 ]

@@ -143,4 +143,20 @@ class CLIK:
         return q
 
 
-__all__ = ["CLIK"]
+def tcp_target(kp, hand: str | HandSpec, T_world_tracker=None) -> tuple[np.ndarray, np.ndarray]:
+    """The tcp pose target (position (3,), m; rotation (3, 3)), world frame, for tracked keypoints
+    (21, 3) in the tracker frame: the human palm frame (``human_hand.palm_frame``, same axis
+    convention as the robot palm) mapped by ``T_world_tracker`` (4×4, default identity: the
+    collector's calibration of the operator's space into the robot's), with the wrist keypoint
+    taken as the palm origin and the tcp at ``hand.tcp_offset`` in it."""
+    from .human_hand import palm_frame
+
+    spec = as_spec(hand)
+    R, o = palm_frame(kp)
+    if T_world_tracker is not None:
+        T = np.asarray(T_world_tracker, dtype=float)
+        R, o = T[:3, :3] @ R, T[:3, :3] @ o + T[:3, 3]
+    return o + R @ np.asarray(spec.tcp_offset, dtype=float), R
+
+
+__all__ = ["CLIK", "tcp_target"]

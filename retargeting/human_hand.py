@@ -312,7 +312,8 @@ class TrackedHand:
     model: HumanHandModel = field(default_factory=lambda: DEFAULT_HAND)
 
     def __post_init__(self):
-        self.sigma_local = _calibrate_local_sigma(float(self.joint_angle_error_deg * D2R), self.model)
+        self.sigma_local = (_calibrate_local_sigma(float(self.joint_angle_error_deg * D2R), self.model)
+                            if self.joint_angle_error_deg > 0 else 0.0)
         total = self.tip_error_m / _MEAN_NORM_3D
         if total < self.sigma_local:
             raise ValueError(f"tip_error_m={self.tip_error_m} is too small for joint_angle_error_deg="

@@ -9,7 +9,7 @@ import pytest
 
 from benchmark.sim.robots import panda
 from benchmark.sim.world import World, WorldConfig
-from retargeting import CLIK
+from retargeting import CLIK, keypoints, tcp_target
 
 
 def _rot(rng):
@@ -92,3 +92,18 @@ def test_tcp_frame_is_mujoco_tcp_site(clik):
         p, R = clik.fk(q)
         assert np.abs(d.site_xpos[sid] - p).max() < 1e-9
         assert np.abs(d.site_xmat[sid].reshape(3, 3) - R).max() < 1e-9
+
+
+def test_tcp_target_from_keypoints(clik):
+    """A human palm posed where the robot palm is gives the robot's tcp pose; CLIK then stays put."""
+    rng = np.random.default_rng(4)
+    q = np.array(panda.HOME) + rng.normal(0, 0.2, 7)
+    p, R = clik.fk(q)
+    palm_origin = p - R @ np.asarray(clik.spec.tcp_offset)
+    T = np.eye(4)
+    T[:3, 3] = [0.1, -0.2, 0.3]                                   # tracker frame shifted from the world
+    kp = keypoints(rng.uniform(0, 0.5, 21), (R, palm_origin - T[:3, 3]))
+    tp, tR = tcp_target(kp, clik.spec, T)
+    assert np.allclose(tp, p, atol=1e-12) and np.allclose(tR, R, atol=1e-12)
+    q2 = clik.solve(q, tp, tR, iters=3)
+    assert np.abs(q2 - q).max() < 1e-3

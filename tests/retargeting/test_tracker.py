@@ -54,6 +54,14 @@ def test_delay_and_sample_and_hold():
     # sample-and-hold at 30 Hz: the reported keypoints change only at releases, every 1/30 s
     changes = t[1:][np.any(np.diff(res.keypoints[:, 0], axis=0) != 0, axis=1)]
     assert np.allclose(np.diff(changes), 1 / 30.0, atol=dt + 1e-9)
+    # noise-free: the report is the true pose of the last capture instant at least 45 ms old
+    exact = TrackedHand(tip_error_m=0.0, joint_angle_error_deg=0.0, dropout_p=0.0)
+    moving = np.array([kp0 + np.array([tk, 0, 0]) for tk in t])
+    r = exact.track(t, moving)
+    ok = r.valid
+    expected_t = np.floor((t[ok] - 0.045 + 1e-9) * 30.0) / 30.0
+    assert np.allclose(r.capture_time[ok], expected_t, atol=dt + 1e-9)
+    assert np.allclose(r.keypoints[ok][:, 0, 0], r.capture_time[ok], atol=dt + 1e-9)
     # at a 100 Hz query rate the delay rounds up to the tick
     t2 = np.arange(0, 0.6, 0.01)
     res2 = TrackedHand(dropout_p=0.0).track(t2, np.array([kp0 + (0.5 if tk >= step_at - 1e-9 else 0.0) for tk in t2]))
@@ -77,17 +85,18 @@ def test_dropouts_only_when_occluded():
     rate = res.dropped[res.valid][:, 1:].mean()
     assert abs(rate - 0.1) < 0.03, rate
     assert not res.dropped[:, 0].any()
-    # a lost finger is reported exactly where it was (in the palm frame) in the frame before
+    # a lost finger is reported where it was, in the palm frame, in the frame reported before
     tc = res.capture_time
-    k = np.flatnonzero(res.dropped[:, 1] & (np.roll(tc, 1) < tc) & res.valid)[0]
-    prev = np.flatnonzero(tc < tc[k])[-1]
-    for frame in (k, prev):
+
+    def local(frame):
         R, o = palm_frame(res.keypoints[frame])
-        local = (res.keypoints[frame][5:9] - o) @ R
-        if frame == k:
-            held = local
-    assert np.allclose(held, local, atol=1e-12)
-    # a held finger keeps its last keypoints relative to the palm (identical to the frame before)
+        return (res.keypoints[frame][5:9] - o) @ R
+
+    k = np.flatnonzero(res.dropped[1:, 1] & (tc[1:] > tc[:-1]))[0] + 1
+    prev = np.flatnonzero(tc < tc[k])[-1]
+    assert np.allclose(local(k), local(prev), atol=1e-12)
+    assert not np.allclose(res.keypoints[k][5:9], res.keypoints[prev][5:9])   # the hand's noise moved on
+    # palm towards the headset: nothing is occluded, nothing drops
     palm_up = palm_down @ np.diag([-1.0, -1.0, 1.0])
     kp_up = keypoints(fist, (palm_up, np.zeros(3)))
     assert not tr.occluded(kp_up).any()
