@@ -1,0 +1,207 @@
+"""``nut_tightening``: screw an M20 nut down a vertical bolt until it sits tight on its washer.
+
+Mechanism. A threaded stud stands on a post clamped to the table. The nut is a child of the post
+on a vertical hinge and slide tied as a right-hand screw (``_screw.add_screw``): turning it
+clockwise seen from above (tightening) lowers it by the pitch per turn. The bolt is excluded
+from colliding with the nut (the thread is the joint coupling); the nut's face does collide
+with the washer on the post, with under-head friction (torsional contact friction mu_b * r_b).
+
+Thread friction is the hinge's dry friction, the free-running torque plus the torque-tension
+term of a loaded thread: ``frictionloss = T_run + (K d - P / 2 pi) * F`` with ``F`` the thread's
+axial load (the screw equality's constraint force, read in ``substep``) and K the nut factor.
+While the nut runs down the thread only ``T_run`` opposes it; once its face meets the washer,
+every further bit of tightening torque becomes clamp load and the torque needed rises steeply
+(the seating torque). The clamp load on the washer comes from two sources: the thread (turning)
+and the hand pushing the nut down.
+
+Seated (success): the nut's face is within ``seat_tol`` of the washer and pressed onto it with at
+least ``seat_force`` (the washer's contact sensor) while it is being turned (tightening angle
+advanced within the last ``seat_window_s``). Failures: ``nut_dropped`` (unscrewed past the end
+of the bolt: it comes off), ``timeout``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from benchmark.sim.geometry import axis_angle_mat, mat_to_quat
+from benchmark.sim.scene import TABLE_TOP
+
+from ._screw import PinchGeometry, ScrewState, add_screw, held, pinch_pose, twist_cycles
+from .base import Phase, Pose, SceneState, Skill, Status, Task, TaskParams, register_task
+from .common import GEOM, add_geom, uniform, yaw_of
+
+STEEL = (0.62, 0.63, 0.66, 1.0)
+
+
+@dataclass
+class NutTighteningParams(TaskParams):
+    nut_af: float = 0.030                # m, width across flats, ISO 4032 M20
+    nut_height: float = 0.018            # m, ISO 4032 M20 (m max 18 mm)
+    nut_mass: float = 0.062              # kg, steel M20 hex nut (ISO 4032 weight tables, ~62 g)
+    nut_friction: float = 1.0            # steel flats vs fingertip pad (estimate, 0.6-1.2); pads are 1.0
+    pitch: float = 0.0025                # m, ISO metric coarse thread M20 x 2.5
+    bolt_radius: float = 0.010           # m, M20
+    start_turns: tuple = (1.25, 1.75)    # turns above the seat at the start: started by hand (estimate)
+    run_torque: float = 0.05             # N m, free-running thread torque of a clean nut (estimate, 0.02-0.1)
+    nut_factor: float = 0.2              # K in T = K d F, dry steel (Shigley's / VDI 2230 typical 0.2)
+    underhead_mu: float = 0.15           # friction nut face / washer (steel, estimate 0.1-0.2)
+    washer_radius: float = 0.0135        # m, the seat: a spacer sleeve's end face (27 mm OD, estimate; slimmer
+    #                                      than the nut so that the fingertips pinching the nut clear it)
+    washer_thickness: float = 0.003      # m, seat ring thickness (estimate)
+    post_radius: float = 0.0135          # m, the spacer sleeve the stud stands in (estimate)
+    post_height: float = 0.06            # m, raises the nut to a reachable grasp height (task fixture)
+    protrusion: float = 0.003            # m, bolt end above a seated nut (estimate: 1-2 threads)
+    seat_tol: float = 0.001              # m, nut face above the washer still counted as seated (task definition)
+    seat_force: float = 5.0              # N, clamp on the washer counted as tight (estimate)
+    seat_window_s: float = 0.5           # s, the nut must have been turning within this window
+    max_duration_s: float = 50.0         # episode timeout (s)
+
+
+@register_task
+class NutTightening(Task):
+    name = "nut_tightening"
+    Params = NutTighteningParams
+    hands = ("xhand", "inspire")
+    description = "screw a nut clockwise down a vertical bolt with regrasp twists until it is seated"
+
+    # -------------------------------------------------------------- scene
+    def build(self, spec, hand):
+        p = self.params
+        post = spec.worldbody.add_body(name="nut_post", pos=[0.53, 0.0, TABLE_TOP], mocap=True)
+        add_geom(post, "nut_post", GEOM.mjGEOM_CYLINDER, (p.post_radius, p.post_height / 2), (0.3, 0.3, 0.33, 1),
+                 pos=(0, 0, p.post_height / 2))
+        self.seat_z = p.post_height + p.washer_thickness       # washer top in the post frame
+        bolt_len = p.washer_thickness + p.nut_height + p.protrusion
+        add_geom(post, "bolt", GEOM.mjGEOM_CYLINDER, (p.bolt_radius, bolt_len / 2), STEEL,
+                 pos=(0, 0, p.post_height + bolt_len / 2))
+        self.bolt_top = bolt_len - p.washer_thickness           # bolt end above the washer top
+        # the seat ring is its own (mocap) body: as a body welded to the post, the nut's parent, its
+        # contacts with the nut would be filtered out (parent-child filter)
+        washer = spec.worldbody.add_body(name="washer", pos=[0.53, 0.0, TABLE_TOP + p.post_height], mocap=True)
+        self.washer_geom = add_geom(washer, "washer", GEOM.mjGEOM_CYLINDER, (p.washer_radius, p.washer_thickness / 2),
+                                    STEEL, pos=(0, 0, p.washer_thickness / 2), condim=6,
+                                    friction=(p.underhead_mu, p.underhead_mu * 0.75 * p.washer_radius, 0.0001))
+        # the nut: its frame at the washer top, slide = height of its face above the washer
+        nut = post.add_body(name="nut", pos=[0, 0, self.seat_z])
+        half_side = p.nut_af / (2 * np.sqrt(3))
+        for i in range(3):        # three boxes at 0, 60, 120 deg make the hexagonal prism
+            q = mat_to_quat(axis_angle_mat((0, 0, 1), i * np.pi / 3))
+            add_geom(nut, f"nut{i}", GEOM.mjGEOM_BOX, (p.nut_af / 2, half_side, p.nut_height / 2), STEEL,
+                     mass=p.nut_mass / 3, pos=(0, 0, p.nut_height / 2), quat=q,
+                     friction=(p.nut_friction, 0.005, 0.0001))
+        add_geom(nut, "nut_mark", GEOM.mjGEOM_BOX, (0.006, 0.0015, 0.0004), (0.9, 0.2, 0.2, 1),
+                 pos=(0.005, 0, p.nut_height), collide=False)
+        # right-hand thread: the hinge turns about -z (clockwise seen from above) and lowers the nut
+        self.joints = add_screw(spec, nut, "nut", -p.pitch, p.run_torque, hinge_sign=-1.0,
+                                hinge_range=(-2 * np.pi * (self.bolt_top / p.pitch + 2), 2.0),
+                                slide_range=(-0.004, self.bolt_top + 2 * p.pitch))
+        s = spec.add_sensor(name="washer_clamp", type=mujoco.mjtSensor.mjSENS_CONTACT,
+                            objtype=mujoco.mjtObj.mjOBJ_GEOM, objname="washer",
+                            reftype=mujoco.mjtObj.mjOBJ_BODY, refname="nut")
+        s.intprm = np.array([3, 3, 1] + [0] * (len(s.intprm) - 3), dtype=np.int32)   # found + force, netforce
+
+    def bind(self, model):
+        self.screw = ScrewState(model, self.joints)
+        self.nut_id = model.body("nut").id
+        self.post_mocap = int(model.body_mocapid[model.body("nut_post").id])
+        self.washer_mocap = int(model.body_mocapid[model.body("washer").id])
+        self.clamp_adr = int(model.sensor_adr[model.sensor("washer_clamp").id])
+        self.mu_len = self.params.nut_factor * 2 * self.params.bolt_radius - self.params.pitch / (2 * np.pi)
+
+    def reset(self, model, data, rng):
+        p = self.params
+        xy = uniform(rng, (0.50, -0.04), (0.56, 0.04))
+        data.mocap_pos[self.post_mocap] = (*xy, TABLE_TOP)
+        data.mocap_quat[self.post_mocap] = mat_to_quat(axis_angle_mat((0, 0, 1), rng.uniform(-np.pi, np.pi)))
+        data.mocap_pos[self.washer_mocap] = (*xy, TABLE_TOP + p.post_height)
+        turns = rng.uniform(*p.start_turns)
+        data.qpos[self.screw.slide_q] = turns * p.pitch
+        data.qpos[self.screw.hinge_q] = -2 * np.pi * turns       # slide = -(P / 2 pi) hinge
+        data.eq_active[self.screw.eq] = 1
+        model.dof_frictionloss[self.screw.hinge_v] = p.run_torque
+        self.dropped = False
+        self.seated = False
+        self.last_angle = -2 * np.pi * turns
+        self.turning_t = -1.0
+
+    def substep(self, model, data):
+        if self.dropped:
+            return
+        if data.qpos[self.screw.slide_q] > self.bolt_top:
+            data.eq_active[self.screw.eq] = 0           # off the end of the bolt
+            self.dropped = True
+            return
+        # thread friction of the loaded thread: free running plus the torque-tension term
+        load = self.screw.axial_load(data)
+        model.dof_frictionloss[self.screw.hinge_v] = self.params.run_torque + self.mu_len * load
+        a = data.qpos[self.screw.hinge_q]
+        if a > self.last_angle + 0.01:                   # advanced (tightening) by > 0.6 deg
+            self.turning_t = data.time
+            self.last_angle = a
+        elif a < self.last_angle - 0.01:
+            self.last_angle = a
+        if (not self.seated and self.face_height(data) <= self.params.seat_tol
+                and self.clamp(data) >= self.params.seat_force
+                and data.time - self.turning_t <= self.params.seat_window_s):
+            self.seated = True
+
+    # -------------------------------------------------------------- evaluation
+    def face_height(self, data) -> float:
+        """Height of the nut's face above the washer (m)."""
+        return self.screw.rise(data)
+
+    def clamp(self, data) -> float:
+        """Contact force between washer and nut (N)."""
+        return float(np.linalg.norm(data.sensordata[self.clamp_adr + 1:self.clamp_adr + 4]))
+
+    def status(self, model, data, t):
+        if self.dropped:
+            return Status.failure("nut_dropped")
+        if self.seated:
+            return Status.success()
+        return Status.running()
+
+    def perceive(self, model, data):
+        nut = self.body_pose(model, data, "nut")
+        centre = nut.pos + nut.mat[:, 2] * (self.params.nut_height / 2)
+        tcp = model.site("tcp").id
+        return SceneState(
+            {"nut": Pose(centre, nut.quat), "bolt": self.body_pose(model, data, "nut_post"),
+             "hand": Pose(data.site_xpos[tcp].copy(), mat_to_quat(data.site_xmat[tcp].reshape(3, 3)))},
+            {"nut_height": self.face_height(data), "nut_turns_left": self.face_height(data) / self.params.pitch,
+             "nut_seated": float(self.seated)})
+
+    # -------------------------------------------------------------- plan
+    def skill(self, scene: SceneState, hand) -> Skill:
+        nut = scene.objects["nut"].pos
+        geo = PinchGeometry()
+        # clockwise (seen from above) tightens: from a heading near +40 deg to -40 deg. The pads go
+        # on two opposite flats: the grasp heading is the flat normal nearest to +40 deg
+        yaw_to = np.radians(-40.0)
+
+        def yaw_from(s: SceneState) -> float:
+            flat = yaw_of(s.objects["nut"].mat)
+            return flat + np.round((np.radians(40.0) - flat) / (np.pi / 3)) * (np.pi / 3)
+
+        n = int(np.ceil(2 * np.pi * scene.values["nut_turns_left"] / (0.6 * np.radians(80.0)))) + 4
+        close = np.array([1.0, 1.0, 1.0, 0.0, 0.0])
+        grip = np.array([8.0, 4.0, 4.0, 0.0, 0.0])
+        release = np.array([0.3, 0.45, 0.45, 0.0, 0.0])
+
+        def seated(s: SceneState) -> bool:
+            return s.values["nut_seated"] > 0.5
+
+        g_pos, g_rot = pinch_pose(nut, yaw_from(scene), geo)
+        phases = [
+            Phase("approach", g_pos + [0, 0, 0.10], g_rot, tol=0.01),
+            Phase("descend", g_pos, g_rot, tol=0.005, speed=0.12),
+        ]
+        phases += twist_cycles(n, lambda s: s.objects["nut"].pos, geo, yaw_from, yaw_to, close, grip, release,
+                               seated, scene, press=0.003)
+        phases += [Phase("let_go", *pinch_pose(nut, yaw_to, geo), closure=release, tol=0.01,
+                         skip_if=lambda p: not held(p))]
+        return Skill(phases)

@@ -1,0 +1,202 @@
+"""``peg_insertion``: move four pegs from a tray into the four holes of a board.
+
+Mechanism. Four free cylindrical pegs stand on a tray. The board, clamped to the table, is built
+from boxes around four square holes whose half-width is the peg radius plus ``clearance`` (1.5 mm
+on the radius, OPERATOR_MODEL.md; ManiSkill's PegInsertionSide uses 3 mm), so a peg only goes in
+when it is brought over the hole within the clearance and upright; the holes go down to the
+table (``hole_depth`` deep). The pegs are carried in a pinch, held by friction only: the grip
+force sets how much load the pads can hold before the peg slips out (weight, the jerk of the
+transport, the scrape of the peg on the hole's rim).
+
+Success: every hole holds a peg, upright, whose lower end is at least ``insert_frac`` of the
+hole depth below the board's top. Failures: ``peg_dropped`` (a peg fell off the table), ``timeout``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from benchmark.sim.geometry import axis_angle_mat, mat_to_quat
+from benchmark.sim.scene import TABLE_TOP
+
+from .base import Phase, Pose, SceneState, Skill, Status, Task, TaskParams, register_task
+from .common import GEOM, add_geom, add_object, set_free_pose, tilt_deg, top_grasp, uniform
+
+N_PEGS = 4
+PEG_COLORS = ((0.85, 0.3, 0.2, 1), (0.2, 0.6, 0.85, 1), (0.3, 0.75, 0.3, 1), (0.9, 0.75, 0.2, 1))
+
+
+@dataclass
+class PegInsertionParams(TaskParams):
+    peg_radius: float = 0.010            # m, 20 mm round peg (estimate; ManiSkill samples 10-25 mm radii)
+    peg_length: float = 0.08             # m (estimate; ManiSkill samples 85-125 mm)
+    peg_density: float = 2700.0          # kg/m^3, machined aluminium pegs (68 g each)
+    peg_friction: float = 0.8            # anodised aluminium vs fingertip pad / wood (estimate 0.5-1.0)
+    clearance: float = 0.0015            # m on the radius (OPERATOR_MODEL.md)
+    hole_depth: float = 0.04             # m, board thickness: holes go through to the table (estimate)
+    hole_spacing: float = 0.06           # m, centre distance of the holes along the board (estimate)
+    slot_spacing: float = 0.06           # m, distance of the pegs on the tray (estimate)
+    tray_thickness: float = 0.01         # m (estimate)
+    insert_frac: float = 2.0 / 3.0       # inserted to >= this fraction of the hole depth (task definition)
+    upright_deg: float = 15.0            # an inserted peg is tilted less than this (deg)
+    max_duration_s: float = 75.0         # episode timeout (s)
+
+
+@register_task
+class PegInsertion(Task):
+    name = "peg_insertion"
+    Params = PegInsertionParams
+    description = "insert four pegs from a tray into a board with four holes (1.5 mm clearance)"
+
+    # -------------------------------------------------------------- scene
+    def build(self, spec, hand):
+        p = self.params
+        w = p.peg_radius + p.clearance                    # hole half-width
+        self.hole_half = w
+        span = (N_PEGS - 1) * p.hole_spacing
+        bx = 0.04                                          # board half-depth (x)
+        by = span / 2 + w + 0.02                           # board half-length (y)
+        h = p.hole_depth
+        board = spec.worldbody.add_body(name="board", pos=[0.62, 0.0, TABLE_TOP], mocap=True)
+        wood = (0.72, 0.55, 0.35, 1)
+        # front and back strips, then the pieces between and beyond the holes
+        add_geom(board, "board_front", GEOM.mjGEOM_BOX, ((bx - w) / 2, by, h / 2), wood, pos=((bx + w) / 2, 0, h / 2))
+        add_geom(board, "board_back", GEOM.mjGEOM_BOX, ((bx - w) / 2, by, h / 2), wood, pos=(-(bx + w) / 2, 0, h / 2))
+        self.hole_local = np.array([[0.0, (k - (N_PEGS - 1) / 2) * p.hole_spacing] for k in range(N_PEGS)])
+        edges = [-by] + [y for _, yc in self.hole_local for y in (yc - w, yc + w)] + [by]
+        for i in range(0, len(edges), 2):
+            y0, y1 = edges[i], edges[i + 1]
+            add_geom(board, f"board_sep{i // 2}", GEOM.mjGEOM_BOX, (w, (y1 - y0) / 2, h / 2), wood,
+                     pos=(0, (y0 + y1) / 2, h / 2))
+        tray = spec.worldbody.add_body(name="tray", pos=[0.46, 0.0, TABLE_TOP], mocap=True)
+        ty = (N_PEGS - 1) * p.slot_spacing / 2 + 0.03
+        add_geom(tray, "tray", GEOM.mjGEOM_BOX, (0.035, ty, p.tray_thickness / 2), (0.3, 0.32, 0.36, 1),
+                 pos=(0, 0, p.tray_thickness / 2))
+        mass = p.peg_density * np.pi * p.peg_radius**2 * p.peg_length
+        for k in range(N_PEGS):
+            b = add_object(spec, f"peg{k}", (0.46, 0.0, 0.1 + k * 0.1))
+            add_geom(b, f"peg{k}", GEOM.mjGEOM_CYLINDER, (p.peg_radius, p.peg_length / 2), PEG_COLORS[k], mass=mass,
+                     friction=(p.peg_friction, 0.005, 0.0001))
+
+    def bind(self, model):
+        self.peg_ids = [model.body(f"peg{k}").id for k in range(N_PEGS)]
+        self.board_mocap = int(model.body_mocapid[model.body("board").id])
+        self.tray_mocap = int(model.body_mocapid[model.body("tray").id])
+
+    def reset(self, model, data, rng):
+        p = self.params
+        board_xy = uniform(rng, (0.60, -0.03), (0.64, 0.03))
+        board_yaw = rng.uniform(-np.radians(15), np.radians(15))
+        tray_xy = uniform(rng, (0.44, -0.03), (0.48, 0.03))
+        tray_yaw = rng.uniform(-np.radians(10), np.radians(10))
+        data.mocap_pos[self.board_mocap] = (*board_xy, TABLE_TOP)
+        data.mocap_quat[self.board_mocap] = mat_to_quat(axis_angle_mat((0, 0, 1), board_yaw))
+        data.mocap_pos[self.tray_mocap] = (*tray_xy, TABLE_TOP)
+        data.mocap_quat[self.tray_mocap] = mat_to_quat(axis_angle_mat((0, 0, 1), tray_yaw))
+        Rb = axis_angle_mat((0, 0, 1), board_yaw)[:2, :2]
+        Rt = axis_angle_mat((0, 0, 1), tray_yaw)[:2, :2]
+        self.holes = board_xy + self.hole_local @ Rb.T
+        z = TABLE_TOP + p.tray_thickness + p.peg_length / 2 + 0.0005
+        for k in range(N_PEGS):
+            slot = np.array([0.0, (k - (N_PEGS - 1) / 2) * p.slot_spacing])
+            xy = tray_xy + slot @ Rt.T + uniform(rng, (-0.006, -0.006), (0.006, 0.006))
+            set_free_pose(model, data, f"peg{k}", (*xy, z), yaw=rng.uniform(-np.pi, np.pi))
+        self.board_top = TABLE_TOP + p.hole_depth
+
+    # -------------------------------------------------------------- evaluation
+    def peg_bottom(self, data, k) -> np.ndarray:
+        b = self.peg_ids[k]
+        return data.xpos[b] - data.xmat[b].reshape(3, 3)[:, 2] * (self.params.peg_length / 2) * np.sign(
+            data.xmat[b][8] or 1.0)
+
+    def inserted(self, data) -> np.ndarray:
+        """Per hole: does it hold an upright peg inserted to depth?"""
+        p = self.params
+        depth = self.board_top - p.insert_frac * p.hole_depth
+        out = np.zeros(N_PEGS, dtype=bool)
+        for k, b in enumerate(self.peg_ids):
+            if tilt_deg(data.xmat[b].reshape(3, 3)) > p.upright_deg:
+                continue
+            bottom = self.peg_bottom(data, k)
+            if bottom[2] > depth + 1e-4:
+                continue
+            d = np.linalg.norm(self.holes - bottom[:2], axis=1)
+            if d.min() < self.hole_half:
+                out[int(np.argmin(d))] = True
+        return out
+
+    def status(self, model, data, t):
+        for b in self.peg_ids:
+            if data.xpos[b][2] < TABLE_TOP - 0.05:
+                return Status.failure("peg_dropped")
+        if self.inserted(data).all():
+            return Status.success()
+        return Status.running()
+
+    def perceive(self, model, data):
+        tcp = model.site("tcp").id
+        objects = {f"peg{k}": self.body_pose(model, data, f"peg{k}") for k in range(N_PEGS)}
+        for k in range(N_PEGS):
+            objects[f"hole{k}"] = Pose(np.array([*self.holes[k], self.board_top]), np.array([1.0, 0, 0, 0]))
+        objects["hand"] = Pose(data.site_xpos[tcp].copy(), mat_to_quat(data.site_xmat[tcp].reshape(3, 3)))
+        ins = self.inserted(data)
+        values = {f"hole{k}_filled": float(ins[k]) for k in range(N_PEGS)}
+        values.update(peg_length=self.params.peg_length, peg_radius=self.params.peg_radius)
+        return SceneState(objects, values)
+
+    # -------------------------------------------------------------- plan
+    def skill(self, scene: SceneState, hand) -> Skill:
+        L = scene.values["peg_length"]
+        rot = top_grasp(0.0)
+        close = np.array([1.0, 1.0, 1.0, 0.0, 0.0])
+        grip = np.array([4.0, 2.0, 2.0, 0.0, 0.0])
+        # the opposed thumb meets a 20 mm peg ~3 cm below the fingers: pinch 2 cm under the top
+        grip_below_top = 0.02
+        carry_z = TABLE_TOP + 0.2
+        phases: list[Phase] = []
+        # nearest-first: peg k goes to hole k (both rows are ordered along y)
+        for k in range(N_PEGS):
+            peg0 = scene.objects[f"peg{k}"].pos
+            top0 = peg0 + np.array([0, 0, L / 2])
+            grasp = top0 - np.array([0, 0, grip_below_top])
+            hole = scene.objects[f"hole{k}"].pos
+
+            def done_k(s: SceneState, k=k) -> bool:
+                return s.values[f"hole{k}_filled"] > 0.5
+
+            def skip(p, k=k) -> bool:
+                return p.scene.values[f"hole{k}_filled"] > 0.5
+
+            def over(s: SceneState, k=k, hole=hole, dz=0.01):
+                return self._servo(s, k, hole, dz)
+
+            phases += [
+                Phase(f"approach{k}", grasp + [0, 0, 0.08], rot, tol=0.01, speed=0.3, skip_if=skip),
+                Phase(f"descend{k}", grasp, rot, tol=0.005, speed=0.12, skip_if=skip),
+                Phase(f"grasp{k}", grasp, rot, closure=close, tol=0.006, timeout_s=2.0, skip_if=skip),
+                Phase(f"squeeze{k}", grasp, rot, closure=close, grip_force=grip, hold_s=0.3, skip_if=skip),
+                Phase(f"lift{k}", np.array([*grasp[:2], carry_z]), rot, closure=close, grip_force=grip, speed=0.15,
+                      tol=0.01, skip_if=skip),
+                Phase(f"carry{k}", np.array([*hole[:2], carry_z]) + (grasp - peg0)[[0, 1, 2]] * [1, 1, 0], rot,
+                      closure=close, grip_force=grip, speed=0.2, tol=0.01, skip_if=skip),
+                Phase(f"align{k}", over(scene), rot, closure=close, grip_force=grip, speed=0.08, tol=0.0015,
+                      hold_s=0.3, update=lambda s, f=over: (f(s), rot), skip_if=skip),
+                Phase(f"insert{k}", over(scene), rot, closure=close, grip_force=grip, speed=0.04, tol=0.004,
+                      update=lambda s, k=k, hole=hole: (self._servo(s, k, hole, -0.015), rot), skip_if=skip),
+                Phase(f"release{k}", over(scene), rot, tol=0.01, timeout_s=1.5,
+                      update=lambda s: (s.objects["hand"].pos, rot), done=lambda pc, f=done_k: f(pc.scene)),
+                Phase(f"retreat{k}", np.array([*hole[:2], carry_z]), rot, speed=0.2, tol=0.015),
+            ]
+        return Skill(phases)
+
+    def _servo(self, scene: SceneState, k: int, hole: np.ndarray, dz: float) -> np.ndarray:
+        """tcp target that puts peg ``k``'s lower end over ``hole`` (xy) at ``dz`` above the board top,
+        from the perceived hand and peg poses (the peg's offset in the hand as it is now)."""
+        L = scene.values["peg_length"]
+        peg = scene.objects[f"peg{k}"]
+        axis = peg.mat[:, 2] * (1.0 if peg.mat[2, 2] >= 0 else -1.0)
+        bottom = peg.pos - axis * (L / 2)
+        tcp = scene.objects["hand"].pos
+        return tcp + np.array([hole[0] - bottom[0], hole[1] - bottom[1], hole[2] + dz - bottom[2]])
