@@ -223,7 +223,8 @@ class Settle:
 class PlaceStatus:
     """Status logic shared by the pick-and-place tasks, on one free object.
 
-    ``lifted`` latches once the object frame rose ``lift_detect`` above where it started;
+    ``lifted`` latches once the hand holds the object with its frame ``lift_detect`` above where
+    it started;
     ``dropped`` latches (in ``substep``, a sensor read) when the lifted object is out of the hand
     ``drop_height`` above its resting height. Once the object is free of the hand and settled for
     ``release_s``: tilt above ``upright_deg`` is ``tipped``, outside the target (xy farther than
@@ -255,9 +256,10 @@ class PlaceStatus:
         if self.dropped:
             return
         z = data.xpos[self.bid][2]
+        in_hand = data.sensordata[self._found] > 0
         if not self.lifted:
-            self.lifted = z - self.start_z > self.lift_detect
-        elif z - self.rest_z > self.drop_height and data.sensordata[self._found] == 0:
+            self.lifted = in_hand and z - self.start_z > self.lift_detect
+        elif not in_hand and z - self.rest_z > self.drop_height:
             self.dropped = True
 
     def tilt(self, data: mujoco.MjData) -> float:

@@ -1,0 +1,142 @@
+"""cup_picking: the wall is compliant and buckles (latched) above the total squeeze read from the
+contact sensor, every failure reason is reachable, the oracle succeeds without crushing."""
+
+import mujoco
+import numpy as np
+import pytest
+
+import benchmark.env as E
+from collectors.oracle import command_to_action, run_oracle
+from collectors.runner import SkillRunner
+
+
+@pytest.fixture(scope="module")
+def env():
+    e = E.make("cup_picking", hand="xhand", render=False)
+    yield e
+    e.close()
+
+
+def run_skill(env, seed, override=None, scene_edit=None):
+    """The oracle loop with hooks: ``scene_edit(scene)`` on the planning scene, ``override(phase
+    name, phase time, action) -> action`` on every step. Returns the final status."""
+    obs, info = env.reset(seed=seed)
+    w = env.world
+    scene = env.task.perceive(w.model, w.data)
+    if scene_edit:
+        scene_edit(scene)
+    p, r = w.arm.ee_pose(w.data)
+    skill = env.task.skill(scene, w.hand)
+    runner = SkillRunner(skill, w.hand, p, r)
+    names = [ph.name for ph in skill.phases]
+    while True:
+        scene = env.task.perceive(w.model, w.data)
+        p, r = w.arm.ee_pose(w.data)
+        cmd = runner.step(scene, p, r, obs["fingertip_force"][:, 0])
+        a = command_to_action(env, cmd)
+        if override:
+            a = override(names[cmd.phase] if cmd.phase >= 0 else "end", runner.phase_time, a)
+        obs, _, terminated, truncated, info = env.step(a)
+        if terminated or truncated:
+            return info["status"]
+
+
+def _push_panel(env, force, steps=400):
+    """Push wall panel 0 radially inwards with ``force`` N (the reaction on the cup's base keeps
+    the cup in place) for ``steps`` physics steps; returns the panel's dent (m)."""
+    m, d = env.world.model, env.world.data
+    task = env.task
+    panel = m.body("cup_wall0").id
+    for _ in range(steps):
+        out = d.xmat[panel].reshape(3, 3)[:, 0]         # the panel's outward radial direction
+        f = -force * out
+        d.xfrc_applied[panel, :3] = f
+        d.xfrc_applied[task.bid, :3] = -f               # and the reaction, with its moment, on the cup
+        d.xfrc_applied[task.bid, 3:] = -np.cross(d.xipos[panel] - d.xipos[task.bid], f)
+        mujoco.mj_step(m, d)
+        task.substep(m, d)
+    d.xfrc_applied[:] = 0
+    return float(-d.qpos[task.wall_qadr[0]])
+
+
+def test_intact_wall_is_stiff_and_a_crushed_one_caves_in(env):
+    env.reset(seed=0)
+    p = env.task.params
+    dent = _push_panel(env, 1.0)
+    assert dent == pytest.approx(1.0 / p.wall_stiffness, rel=0.15)      # ~2 mm under 1 N
+    assert not env.task.crushed                    # no hand contact: nothing is squeezing it
+    env.task.crush(env.world.model)
+    caved = _push_panel(env, 1.0, steps=800)
+    assert caved > 8 * dent and caved > 0.01       # folds by centimetres
+    env.reset(seed=0)                              # a new episode has an intact cup again
+    assert not env.task.crushed
+    assert _push_panel(env, 1.0) == pytest.approx(dent, rel=0.05)
+
+
+def test_cup_buckles_when_the_hand_squeeze_exceeds_the_threshold(env):
+    """Grasp, then ramp the grip-force targets: the cup stays intact while the total normal force
+    of the hand read from the contact sensor is below 3 N and crushes as soon as it is above."""
+    task = env.task
+    totals = []
+
+    def ramp(name, t, a):
+        if name == "grasp":
+            a[-5:] = np.where(a[-5:] > 0, 0.3 + 6.0 * t, 0.0)
+        totals.append((task.squeeze_force(env.world.data), task.crushed))
+        return a
+    status = run_skill(env, 0, ramp)
+    assert status == "cup_crushed"
+    before = [f for f, crushed in totals if not crushed]
+    assert max(before) <= task.params.crush_force          # observed at the policy rate
+    assert task.peak_squeeze > task.params.crush_force     # the 100 Hz check saw it pass 3 N
+    assert task.dent(env.world.data) > 0.004               # and the wall gave way
+
+
+def _firm(name, t, a):
+    if name in ("grasp", "lift", "carry", "lower", "set_down"):
+        a[-5:] = np.where(a[-5:] > 0, 1.5, 0.0)         # ~2 N per side, 3.5-4 N in total
+    return a
+
+
+def test_a_firm_grip_crushes_the_cup_but_a_stronger_cup_survives_it(env):
+    assert run_skill(env, 0, _firm) == "cup_crushed"
+    e = E.make("cup_picking", hand="xhand", render=False, task_params={"crush_force": 5.0})
+    assert run_skill(e, 0, _firm) == "success"
+    assert 3.0 < e.task.peak_squeeze < 5.0
+
+
+def test_oracle_moves_the_cup_without_crushing_it(env):
+    r = run_oracle(env, 0)
+    assert r.success, r.status
+    task = env.task
+    assert task.peak_squeeze < task.params.crush_force
+    assert task.peak_squeeze > 0.8                 # it did hold the cup
+    d = env.world.data
+    assert np.linalg.norm(d.xpos[task.bid][:2] - task.goal[:2]) < task.params.zone_radius
+
+
+def test_squeezing_too_hard_crushes_the_cup(env):
+    def squeeze(name, t, a):
+        a[-5:] *= 10.0                             # 3 N per finger: an open-loop over-squeeze
+        return a
+    assert run_skill(env, 1, squeeze) == "cup_crushed"
+
+
+def test_opening_the_hand_while_carrying_drops_the_cup(env):
+    def open_in_carry(name, t, a):
+        if name == "carry" and t > 0.3:
+            a[6:6 + env.hand.n_act] = env.hand.open_ctrl
+            a[-5:] = 0.0
+        return a
+    assert run_skill(env, 2, open_in_carry) == "dropped"
+
+
+def test_doing_nothing_times_out():
+    e = E.make("cup_picking", hand="xhand", render=False, task_params={"max_duration_s": 0.5})
+    obs, _ = e.reset(seed=0)
+    hold = np.concatenate([obs["ee_pose"], e.hand.open_ctrl, np.zeros(5)])
+    for _ in range(10):
+        _, _, term, trunc, info = e.step(hold)
+        if term or trunc:
+            break
+    assert trunc and info["status"] == "timeout"
