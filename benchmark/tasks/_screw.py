@@ -3,9 +3,13 @@ and a slide on the same axis tied by a stiff joint equality, and the regrasp-twi
 skill (grasp, turn the wrist about the vertical = Panda joint 7, release, turn back).
 
 Thread (STACK_NOTES.md, "Screw coupling"): ``slide = polycoef[0] + polycoef[1] * hinge`` with
-``polycoef[1] = lead / 2 pi``; ``solref = (0.004, 1)``, ``solimp = (0.99, 0.999, 0.0001)`` keep
-the pitch within 2 %. ``data.eq_active[eq] = 0`` releases the thread at run time (the cap at the
-top of its thread). Thread friction is dry friction on the hinge (``frictionloss``) with the
+``polycoef[1] = lead / 2 pi``; ``solref = (0.004, 1)`` and a stiff impedance keep the pitch
+within 2 %. Such a coupling is stiff axially but, by the lead, very soft in rotation: its torque
+against a turn that the axial motion cannot follow is ``(lead / 2 pi)^2 k_axial`` (about
+0.02 N m/rad for an M20 thread), so a seat that stops the axial motion would not stop the turn.
+Stops along the thread (the closed cap, the seated nut) are therefore hinge limits.
+``data.eq_active[eq] = 0`` releases the thread at run time (the cap at the top of its thread).
+Thread friction is dry friction on the hinge (``frictionloss``) with the
 stiff friction constraint of STACK_NOTES.md ("Dry friction on a slide") so that a sub-threshold
 torque does not creep.
 """
@@ -22,7 +26,11 @@ from .base import Percept, Phase, SceneState
 from .common import top_grasp
 
 THREAD_SOLREF = (0.004, 1.0)
-THREAD_SOLIMP = (0.99, 0.999, 0.0001, 0.5, 2.0)
+#: impedance at MuJoCo's maximum (0.9999): with (0.99, 0.999) a 20 N push on a nut held by its
+#: thread friction violates the coupling by 1.6 mm, with these 0.16 mm (measured)
+THREAD_SOLIMP = (0.999, 0.9999, 0.0001, 0.5, 2.0)
+LIMIT_SOLREF = (0.004, 1.0)
+LIMIT_SOLIMP = (0.99, 0.9999, 0.001, 0.5, 2.0)
 FRICTION_SOLREF = (0.004, 1.0)
 FRICTION_SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)
 
@@ -46,6 +54,8 @@ def add_screw(spec: mujoco.MjSpec, body, name: str, lead: float, friction: float
     hinge = body.add_joint(name=f"{name}_hinge", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 0, hinge_sign],
                            range=list(hinge_range), limited=mujoco.mjtLimited.mjLIMITED_TRUE)
     hinge.armature = hinge_armature
+    hinge.solref_limit = list(LIMIT_SOLREF)
+    hinge.solimp_limit = list(LIMIT_SOLIMP)
     hinge.frictionloss = friction
     hinge.solref_friction = list(FRICTION_SOLREF)
     hinge.solimp_friction = list(FRICTION_SOLIMP)
@@ -64,6 +74,7 @@ class ScrewState:
         self.hinge_q = int(model.jnt_qposadr[model.joint(joints.hinge).id])
         self.slide_v = int(model.jnt_dofadr[model.joint(joints.slide).id])
         self.hinge_v = int(model.jnt_dofadr[model.joint(joints.hinge).id])
+        self.hinge_id = int(model.joint(joints.hinge).id)
         self.eq = int(model.equality(joints.equality).id)
         self.lead = float(model.eq_data[self.eq, 1] * 2 * np.pi)
 
@@ -75,6 +86,15 @@ class ScrewState:
 
     def engaged(self, data: mujoco.MjData) -> bool:
         return bool(data.eq_active[self.eq])
+
+    def limit_torque(self, data: mujoco.MjData) -> float:
+        """Magnitude of the hinge's limit torque (N m): how hard the part is turned against a stop."""
+        n = data.nefc
+        if n == 0:
+            return 0.0
+        rows = np.flatnonzero((data.efc_type[:n] == mujoco.mjtConstraint.mjCNSTR_LIMIT_JOINT)
+                              & (data.efc_id[:n] == self.hinge_id))
+        return float(np.abs(data.efc_force[rows]).sum()) if rows.size else 0.0
 
     def axial_load(self, data: mujoco.MjData) -> float:
         """Magnitude of the thread's constraint force along the axis (N): the load on the flanks."""
@@ -118,13 +138,18 @@ def arc_update(axis_of: Callable[[SceneState], np.ndarray], yaw_of_scene: Callab
                geo: PinchGeometry, step: float = np.radians(20.0), press: float = 0.0):
     """``Phase.update``: turn the hand about the part's (vertical) axis towards the heading
     ``yaw_of_scene(scene)``, a step ahead of the perceived hand heading, so the tcp follows the arc
-    rather than the chord. ``press``: the tcp is commanded this far below the pinch pose."""
+    rather than the chord. ``press`` > 0: the tcp is commanded this far below where the hand is
+    now (perceived), so the arm's stiffness pushes the held part down with a steady force."""
     def update(scene: SceneState):
         goal = yaw_of_scene(scene)
-        now = hand_yaw(scene.objects["hand"].mat)
+        hand = scene.objects["hand"]
+        now = hand_yaw(hand.mat)
         d = goal - now
         nxt = goal if abs(d) <= step else now + np.sign(d) * step
-        return pinch_pose(axis_of(scene) - np.array([0.0, 0.0, press]), nxt, geo)
+        pos, rot = pinch_pose(axis_of(scene), nxt, geo)
+        if press > 0:
+            pos[2] = hand.pos[2] - press
+        return pos, rot
 
     return update
 
@@ -140,8 +165,8 @@ def twist_cycles(n: int, axis_of: Callable[[SceneState], np.ndarray], geo: Pinch
 
     ``stop(scene)`` is the perceived end condition (e.g. the cap's thread is off): every phase of
     the cycles is skipped once it holds, so the hand leaves the cycles still holding the part.
-    ``press``: the tcp is commanded this far (m) below the pinch pose while holding and turning, so
-    the arm's stiffness pushes the part down. ``scene``: the scene at planning time (nominal targets).
+    ``press``: while squeezing and turning the tcp is commanded this far (m) below the perceived
+    hand, so the arm's stiffness pushes the part down. ``scene``: the scene at planning time.
     """
     def skip(p: Percept) -> bool:
         return stop(p.scene)
@@ -157,7 +182,7 @@ def twist_cycles(n: int, axis_of: Callable[[SceneState], np.ndarray], geo: Pinch
             # guarded closing without a force target, then the squeeze: the force-informed offset
             # is applied from the contact posture (applied while closing, it is spent in free motion)
             Phase(f"grasp_{i}", *nominal_from, closure=closure, tol=0.006, timeout_s=3.0, skip_if=skip,
-                  update=arc_update(axis_of, yaw_from, geo, press=press)),
+                  update=arc_update(axis_of, yaw_from, geo)),
             Phase(f"squeeze_{i}", *nominal_from, closure=closure, grip_force=grip, tol=0.006, hold_s=hold_s,
                   timeout_s=3.0, skip_if=skip, update=arc_update(axis_of, yaw_from, geo, press=press)),
             Phase(f"turn_{i}", *nominal_to, closure=closure, grip_force=grip, tol=0.006, timeout_s=4.0,

@@ -1,23 +1,24 @@
-"""``nut_tightening``: screw an M20 nut down a vertical bolt until it sits tight on its washer.
+"""``nut_tightening``: screw an M20 nut down a vertical bolt until it sits tight on its seat.
 
-Mechanism. A threaded stud stands on a post clamped to the table. The nut is a child of the post
-on a vertical hinge and slide tied as a right-hand screw (``_screw.add_screw``): turning it
-clockwise seen from above (tightening) lowers it by the pitch per turn. The bolt is excluded
-from colliding with the nut (the thread is the joint coupling); the nut's face does collide
-with the washer on the post, with under-head friction (torsional contact friction mu_b * r_b).
+Mechanism. A threaded stud stands in a spacer sleeve clamped to the table. The nut is a child of
+the stud on a vertical hinge and slide tied as a right-hand screw (``_screw.add_screw``): turning
+it clockwise seen from above (tightening) lowers it by the pitch per turn. The stud does not
+collide with the nut (the thread is the joint coupling); the nut's face does collide with the
+seat ring, whose contact sensor measures the clamp.
 
-Thread friction is the hinge's dry friction, the free-running torque plus the torque-tension
-term of a loaded thread: ``frictionloss = T_run + (K d - P / 2 pi) * F`` with ``F`` the thread's
-axial load (the screw equality's constraint force, read in ``substep``) and K the nut factor.
-While the nut runs down the thread only ``T_run`` opposes it; once its face meets the washer,
-every further bit of tightening torque becomes clamp load and the torque needed rises steeply
-(the seating torque). The clamp load on the washer comes from two sources: the thread (turning)
-and the hand pushing the nut down.
+Thread friction is the hinge's dry friction: the free-running torque plus the torque-tension
+term of a loaded thread, ``frictionloss = T_run + (K d - P / 2 pi) F`` with ``F`` the thread's
+axial load (the screw equality's constraint force, read in ``substep``) and ``K`` the nut factor:
+pushing the nut down loads the flanks, so the press the operator needs to seat it makes it
+harder to turn. The seat is a hinge limit at the angle where the face meets the ring (a
+joint-equality thread is too soft in rotation to be stopped by a contact, see ``_screw``).
 
-Seated (success): the nut's face is within ``seat_tol`` of the washer and pressed onto it with at
-least ``seat_force`` (the washer's contact sensor) while it is being turned (tightening angle
-advanced within the last ``seat_window_s``). Failures: ``nut_dropped`` (unscrewed past the end
-of the bolt: it comes off), ``timeout``.
+Seated (success), read from simulated forces: the nut's face is within ``seat_tol`` of the ring,
+pressed onto it with at least ``seat_force`` (ring contact sensor) while being turned against
+the seat with at least ``seat_torque`` (hinge limit torque), all three for ``seat_hold_s``.
+Turning alone brings the nut down but does not press it (the coupling cannot turn torque into
+clamp); pressing alone does not move it (the loaded thread is self-locking). Failures:
+``nut_dropped`` (unscrewed past the end of the stud: it comes off), ``timeout``.
 """
 
 from __future__ import annotations
@@ -35,6 +36,10 @@ from .base import Phase, Pose, SceneState, Skill, Status, Task, TaskParams, regi
 from .common import GEOM, add_geom, uniform, yaw_of
 
 STEEL = (0.62, 0.63, 0.66, 1.0)
+#: steel face on steel ring: a contact as stiff as the thread coupling, so that a push on the
+#: seated nut goes into the seat rather than into the coupling's compliance
+SEAT_SOLREF = (0.004, 1.0)
+SEAT_SOLIMP = (0.99, 0.9999, 0.0001, 0.5, 2.0)
 
 
 @dataclass
@@ -56,8 +61,9 @@ class NutTighteningParams(TaskParams):
     post_height: float = 0.06            # m, raises the nut to a reachable grasp height (task fixture)
     protrusion: float = 0.003            # m, bolt end above a seated nut (estimate: 1-2 threads)
     seat_tol: float = 0.001              # m, nut face above the washer still counted as seated (task definition)
-    seat_force: float = 5.0              # N, clamp on the washer counted as tight (estimate)
-    seat_window_s: float = 0.5           # s, the nut must have been turning within this window
+    seat_force: float = 5.0              # N, press of the face on the ring counted as seated (estimate)
+    seat_torque: float = 0.01            # N m, tightening torque against the seat beyond friction (estimate)
+    seat_hold_s: float = 0.2             # s, all seat conditions held this long
     max_duration_s: float = 50.0         # episode timeout (s)
 
 
@@ -84,7 +90,8 @@ class NutTightening(Task):
         washer = spec.worldbody.add_body(name="washer", pos=[0.53, 0.0, TABLE_TOP + p.post_height], mocap=True)
         self.washer_geom = add_geom(washer, "washer", GEOM.mjGEOM_CYLINDER, (p.washer_radius, p.washer_thickness / 2),
                                     STEEL, pos=(0, 0, p.washer_thickness / 2), condim=6,
-                                    friction=(p.underhead_mu, p.underhead_mu * 0.75 * p.washer_radius, 0.0001))
+                                    friction=(p.underhead_mu, p.underhead_mu * 0.75 * p.washer_radius, 0.0001),
+                                    solref=list(SEAT_SOLREF), solimp=list(SEAT_SOLIMP))
         # the nut: its frame at the washer top, slide = height of its face above the washer
         nut = post.add_body(name="nut", pos=[0, 0, self.seat_z])
         half_side = p.nut_af / (2 * np.sqrt(3))
@@ -97,7 +104,7 @@ class NutTightening(Task):
                  pos=(0.005, 0, p.nut_height), collide=False)
         # right-hand thread: the hinge turns about -z (clockwise seen from above) and lowers the nut
         self.joints = add_screw(spec, nut, "nut", -p.pitch, p.run_torque, hinge_sign=-1.0,
-                                hinge_range=(-2 * np.pi * (self.bolt_top / p.pitch + 2), 2.0),
+                                hinge_range=(-2 * np.pi * (self.bolt_top / p.pitch + 2), 0.0),
                                 slide_range=(-0.004, self.bolt_top + 2 * p.pitch))
         s = spec.add_sensor(name="washer_clamp", type=mujoco.mjtSensor.mjSENS_CONTACT,
                             objtype=mujoco.mjtObj.mjOBJ_GEOM, objname="washer",
@@ -125,8 +132,7 @@ class NutTightening(Task):
         model.dof_frictionloss[self.screw.hinge_v] = p.run_torque
         self.dropped = False
         self.seated = False
-        self.last_angle = -2 * np.pi * turns
-        self.turning_t = -1.0
+        self.seat_since = -1.0
 
     def substep(self, model, data):
         if self.dropped:
@@ -138,16 +144,16 @@ class NutTightening(Task):
         # thread friction of the loaded thread: free running plus the torque-tension term
         load = self.screw.axial_load(data)
         model.dof_frictionloss[self.screw.hinge_v] = self.params.run_torque + self.mu_len * load
-        a = data.qpos[self.screw.hinge_q]
-        if a > self.last_angle + 0.01:                   # advanced (tightening) by > 0.6 deg
-            self.turning_t = data.time
-            self.last_angle = a
-        elif a < self.last_angle - 0.01:
-            self.last_angle = a
-        if (not self.seated and self.face_height(data) <= self.params.seat_tol
-                and self.clamp(data) >= self.params.seat_force
-                and data.time - self.turning_t <= self.params.seat_window_s):
-            self.seated = True
+        p = self.params
+        if self.seated:
+            return
+        if (self.face_height(data) <= p.seat_tol and self.clamp(data) >= p.seat_force
+                and self.screw.limit_torque(data) >= p.seat_torque):
+            if self.seat_since < 0:
+                self.seat_since = data.time
+            self.seated = data.time - self.seat_since >= p.seat_hold_s - 1e-9
+        else:
+            self.seat_since = -1.0
 
     # -------------------------------------------------------------- evaluation
     def face_height(self, data) -> float:
@@ -201,7 +207,7 @@ class NutTightening(Task):
             Phase("descend", g_pos, g_rot, tol=0.005, speed=0.12),
         ]
         phases += twist_cycles(n, lambda s: s.objects["nut"].pos, geo, yaw_from, yaw_to, close, grip, release,
-                               seated, scene, press=0.003)
+                               seated, scene, press=0.0015)
         phases += [Phase("let_go", *pinch_pose(nut, yaw_to, geo), closure=release, tol=0.01,
                          skip_if=lambda p: not held(p))]
         return Skill(phases)
