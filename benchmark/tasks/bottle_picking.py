@@ -210,4 +210,4 @@ class BottlePicking(Task):
         contact = self.reach.contact_closure(grasp, rot, cylinder_sdf(base, v["bottle_radius"]))
         return pick_place_skill(PickPlacePlan(
             obj="bottle", obj_pos=base, grasp=grasp, yaw=0.0, pitch=0.0, place=goal, close=close, force=force,
-            contact=contact, lift=0.07, carry_clear=0.06, place_clear=0.01, place_press=-0.003, retreat=0.08))
+            contact=contact, lift=0.07, carry_clear=0.06, place_clear=0.01, place_press=0.002, retreat=0.08))
