@@ -98,6 +98,7 @@ class PegInsertion(Task):
         Rb = axis_angle_mat((0, 0, 1), board_yaw)[:2, :2]
         Rt = axis_angle_mat((0, 0, 1), tray_yaw)[:2, :2]
         self.holes = board_xy + self.hole_local @ Rb.T
+        self.board_yaw = board_yaw
         z = TABLE_TOP + p.tray_thickness + p.peg_length / 2 + 0.0005
         for k in range(N_PEGS):
             slot = np.array([0.0, (k - (N_PEGS - 1) / 2) * p.slot_spacing])
