@@ -43,6 +43,9 @@ from .common import GEOM, add_geom, add_object, set_free_pose, tilt_deg, top_gra
 #: a level pinch on a 20-40 mm part: hand pitch (fingers down), part axis ahead of the tcp, contact
 #: height below the tcp (the hands' pad paths; same values as the screw tasks' ``PinchGeometry``)
 PINCH_PITCH, PINCH_AHEAD, PINCH_BELOW = np.radians(35.0), 0.008, 0.010
+#: metal blades on brass springs: a stiff contact (~0.5 mm penetration when knocked in) so that a
+#: 1.5 mm blade cannot sink into a part and be squeezed out sideways
+HARD = (0.004, 1.0)
 
 
 @dataclass
@@ -83,7 +86,8 @@ class ChargerPlugging(Task):
                  pos=(0, 0, hz), friction=fr)
         for i, y in enumerate((-s2, s2)):
             add_geom(b, f"charger_prong{i}", GEOM.mjGEOM_BOX, (p.prong_width / 2, p.prong_thickness / 2, L / 2),
-                     (0.8, 0.7, 0.35, 1), mass=p.mass * 0.025, pos=(0, y, -L / 2), friction=(0.3, 0.005, 0.0001))
+                     (0.8, 0.7, 0.35, 1), mass=p.mass * 0.025, pos=(0, y, -L / 2), friction=(0.3, 0.005, 0.0001),
+                     solref=list(HARD))
         # the dock: a block with two open-ended gaps the prongs hang in (loose, 4 mm for a 1.5 mm blade)
         dock = fixture(spec, "charger_dock")
         dh, gap = p.dock_height, 0.002
@@ -99,7 +103,8 @@ class ChargerPlugging(Task):
         sy = p.prong_thickness / 2 + p.slot_clearance
         add_geom(strip, "socket_base", GEOM.mjGEOM_BOX, (0.03, 0.06, (fh - depth) / 2), white,
                  pos=(0, 0, (fh - depth) / 2))
-        plate_with_holes(strip, "socket_plate", 0.03, 0.06, fh - depth, fh, [(0, -s2, sx, sy), (0, s2, sx, sy)], white)
+        plate_with_holes(strip, "socket_plate", 0.03, 0.06, fh - depth, fh, [(0, -s2, sx, sy), (0, s2, sx, sy)], white,
+                         solref=list(HARD))
         self.block_height = 0.006
         travel = depth - p.entry_depth - self.block_height - 0.001
         self.block_joints = []
@@ -109,7 +114,7 @@ class ChargerPlugging(Task):
                               range=[-travel, 0.0], limited=mujoco.mjtLimited.mjLIMITED_TRUE)
             dry_friction(j, p.insertion_force / 2, armature=0.05)
             add_geom(blk, f"socket_contact{i}", GEOM.mjGEOM_BOX, (sx - 0.0003, sy - 0.0003, self.block_height / 2),
-                     (0.75, 0.55, 0.3, 1), mass=0.003, friction=(0.3, 0.005, 0.0001))
+                     (0.75, 0.55, 0.3, 1), mass=0.003, friction=(0.3, 0.005, 0.0001), solref=list(HARD))
             spec.add_exclude(bodyname1="socket", bodyname2=f"socket_contact{i}")
             self.block_joints.append(j.name)
         add_geom(strip, "socket_mark", GEOM.mjGEOM_BOX, (0.004, 0.004, 0.0005), (0.9, 0.2, 0.2, 1),

@@ -106,6 +106,7 @@ class SyringePressing(Task):
         j = pl.add_joint(name="plunger_slide", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0],
                          range=[0.0, p.stroke], limited=mujoco.mjtLimited.mjLIMITED_TRUE)
         dry_friction(j, p.break_loose, armature=0.05)
+        j.solref_limit = [0.004, 1.0]          # the seal bottoms out hard at the end of the stroke
         j.damping = [p.nozzle_damping, 0, 0] if hasattr(j.damping, "__len__") else p.nozzle_damping
         white = (0.95, 0.95, 0.95, 1)
         add_geom(pl, "plunger_head", GEOM.mjGEOM_CYLINDER, (p.head_radius, 0.0015), white, mass=p.plunger_mass * 0.4,
