@@ -323,6 +323,10 @@ class PickPlacePlan:
     place_clear: float = 0.015
     place_press: float = 0.0
     retreat: float = 0.08
+    probe: float = 0.0              # m, how far below the expected place the set-down may go
+    stage_step: float = 0.0015      # m, set-down step (one policy step each)
+    block_tol: float = 0.0015       # m, tcp this far above the last step's target = blocked
+    slip_tol: float = 0.0015        # m, object this far up in the hand = resting on the support
     speed: float = 0.2              # m/s, free moves
     slow: float = 0.06              # m/s, moves near or with the object
     grasp_hold_s: float = 0.5
@@ -372,9 +376,55 @@ def guarded_grasp(pos, rot, close, force, contact=None, pre: float = 0.12, step:
     return phases
 
 
+def set_down_stages(plan: PickPlacePlan, over, offset, held: dict, rot, close, force) -> list[Phase]:
+    """Lower the held object in ``plan.stage_step`` steps (one policy step each) from
+    ``place_clear`` above its place down to ``place_press`` (and ``probe`` further, in case the
+    support is higher than perceived), stopping at the first sign of touchdown:
+
+    * seen: the object stopped descending with the hand, or slid up in the hand;
+    * felt: a gripping finger's normal force rose (the support takes the load and wedges it);
+    * the arm did not reach the previous step's target (blocked by the support).
+
+    Where it stopped is latched in ``held["release_at"]`` for the release. Open-loop, a few
+    millimetres of misjudged height would press the object into its support with the stiff arm
+    (cracking an egg, buckling a cup)."""
+    depth = plan.place_clear - plan.place_press + plan.probe
+    n = max(1, int(np.ceil(depth / plan.stage_step)))
+    dzs = [plan.place_clear - min(k * plan.stage_step, depth) for k in range(n + 1)]
+    grip = np.asarray(force) > 0
+
+    def touched(k):
+        def f(p: Percept) -> bool:
+            if "release_at" in held:
+                return True
+            z_obj = float(p.scene.objects[plan.obj].pos[2])
+            felt = np.asarray(p.fingertip_force, dtype=float)[grip]
+            if k == 1:
+                held["felt0"] = felt.copy()
+                held["z_obj"] = z_obj
+                return False
+            prev = over(dzs[k - 1])(p.scene)[0]
+            blocked = p.tcp_pos[2] - prev[2] > plan.block_tol
+            slipped = (z_obj - p.tcp_pos[2]) - offset()[2] > plan.slip_tol
+            stalled = held["z_obj"] - z_obj < 0.3 * (dzs[k - 2] - dzs[k - 1])
+            pressed = bool(np.any(felt - held["felt0"] > np.maximum(0.3, 0.5 * held["felt0"])))
+            held["z_obj"] = z_obj
+            if blocked or slipped or stalled or pressed:
+                held["release_at"] = p.tcp_pos.copy()
+                held["touchdown"] = {"blocked": blocked, "slipped": slipped, "stalled": stalled, "pressed": pressed}
+                return True
+            return False
+        return f
+
+    return [Phase(f"set_down_{k}", np.zeros(3), rot, closure=close, grip_force=force, tol=plan.stage_step + 0.0015,
+                  speed=plan.stage_step / 0.1, timeout_s=0.5, update=over(dzs[k]), skip_if=touched(k))
+            for k in range(1, n + 1)]
+
+
 def pick_place_skill(plan: PickPlacePlan) -> Skill:
-    """approach above -> descend -> close (guarded, force targets) -> lift -> carry above the
-    target -> lower -> set down -> open -> retreat up.
+    """approach above -> descend (-> slide in) -> pre-shape and close (guarded, force targets)
+    -> lift -> carry above the target -> lower -> set down in small steps until touchdown ->
+    open -> retreat up.
 
     The object's offset from the tcp is measured (perceived object position minus tcp) when the
     lift completes, so the place targets follow where the object actually sits in the hand."""
@@ -402,12 +452,13 @@ def pick_place_skill(plan: PickPlacePlan) -> Skill:
         p[2] = max(p[2], g[2] + plan.lift)
         return p, rot
 
-    def latched(key: str, dz: float):
-        def f(scene: SceneState):
-            if key not in held:
-                held[key] = over(plan.place_press)(scene)[0] + [0.0, 0.0, dz]
-            return held[key], rot
-        return f
+    def release_at(scene: SceneState):
+        if "release_at" not in held:      # set down without feeling the support: the last target
+            held["release_at"] = over(plan.place_press - plan.probe)(scene)[0]
+        return held["release_at"], rot
+
+    def retreat_to(scene: SceneState):
+        return release_at(scene)[0] + [0.0, 0.0, plan.retreat], rot
 
     if plan.contact is not None and plan.close_margin is not None:
         # never close more than a little past the predicted contact: a finger that loses touch
@@ -428,11 +479,9 @@ def pick_place_skill(plan: PickPlacePlan) -> Skill:
         Phase("carry", g, rot, closure=close, grip_force=force, tol=0.01, speed=plan.speed * 0.75, update=carry),
         Phase("lower", g, rot, closure=close, grip_force=force, tol=0.006, speed=plan.slow,
               update=over(plan.place_clear)),
-        Phase("set_down", g, rot, closure=close, grip_force=force, tol=0.004, speed=plan.slow * 0.4,
-              update=over(plan.place_press), hold_s=0.2, timeout_s=4.0),
-        Phase("release", g, rot, tol=0.01, speed=plan.slow, hold_s=plan.release_hold_s,
-              update=latched("release_at", 0.0)),
-        Phase("retreat", g, rot, tol=0.015, speed=plan.speed * 0.5, update=latched("retreat_to", plan.retreat)),
+        *set_down_stages(plan, over, offset, held, rot, close, force),
+        Phase("release", g, rot, tol=0.01, speed=plan.slow, hold_s=plan.release_hold_s, update=release_at),
+        Phase("retreat", g, rot, tol=0.015, speed=plan.speed * 0.5, update=retreat_to),
     ]
     skill = Skill(phases)
     skill.held = held      # the measured object offset, for inspection

@@ -200,11 +200,12 @@ class CupPicking(Task):
         contact = self.reach.contact_closure(grasp, rot, sdf)
         # Grip force from the physics: weight 0.010 kg * 9.81 = 0.098 N held by friction on two
         # opposed pads (mu = 1.0) needs only 0.05 N per side; a safety factor of 3 gives 0.15 N.
-        # The guarded closing already presses each finger with about its 0.4 N contact threshold,
-        # so the force target only has to keep the contacts loaded: 0.3 N per side, i.e. about
-        # 0.7 N per side and 1.4 N in total, half the 3 N buckling force. Two fingers only: each
-        # extra finger adds at least its contact threshold to the squeeze.
-        force = np.array([0.3, 0.3, 0.0, 0.0, 0.0])
+        # The grip is set instead by sensing: the operator must keep feeling the contact (the
+        # runner's contact threshold is 0.4 N; a grip that sags below it reads as "not touching"
+        # and the finger closes further), so 0.5 N per side, 1 N in total: a third of the 3 N
+        # buckling force, leaving room for the closing transient. Two fingers only: each extra
+        # finger adds at least its contact threshold to the squeeze.
+        force = np.array([0.5, 0.5, 0.0, 0.0, 0.0])
         close = np.array([1.0, 1.0, 0.0, 0.0, 0.0])
         return pick_place_skill(PickPlacePlan(
             obj="cup", obj_pos=base, grasp=grasp, yaw=0.0, pitch=pitch, place=goal, close=close, force=force,
