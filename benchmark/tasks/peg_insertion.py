@@ -144,7 +144,8 @@ class PegInsertion(Task):
         objects["hand"] = Pose(data.site_xpos[tcp].copy(), mat_to_quat(data.site_xmat[tcp].reshape(3, 3)))
         ins = self.inserted(data)
         values = {f"hole{k}_filled": float(ins[k]) for k in range(N_PEGS)}
-        values.update(peg_length=self.params.peg_length, peg_radius=self.params.peg_radius)
+        values.update(peg_length=self.params.peg_length, peg_radius=self.params.peg_radius,
+                      hole_depth=self.params.hole_depth)
         return SceneState(objects, values)
 
     # -------------------------------------------------------------- plan
@@ -153,9 +154,12 @@ class PegInsertion(Task):
         rot = top_grasp(0.0)
         close = np.array([1.0, 1.0, 1.0, 0.0, 0.0])
         grip = np.array([4.0, 2.0, 2.0, 0.0, 0.0])
-        # the opposed thumb meets a 20 mm peg ~3 cm below the fingers: pinch 2 cm under the top
-        grip_below_top = 0.02
+        # the opposed thumb meets a 20 mm peg ~3 cm below the fingers: pinch high, 12 mm under the top,
+        # so that the fingertips stay above the board while the peg goes in
+        grip_below_top = 0.012
         carry_z = TABLE_TOP + 0.2
+        insert_depth = 0.375 * scene.values["hole_depth"]     # peg end below the board top at release
+        thumb_only = np.array([1.0, 0.0, 0.0, 0.0, 0.0])
         phases: list[Phase] = []
         # nearest-first: peg k goes to hole k (both rows are ordered along y)
         for k in range(N_PEGS):
@@ -170,8 +174,12 @@ class PegInsertion(Task):
             def skip(p, k=k) -> bool:
                 return p.scene.values[f"hole{k}_filled"] > 0.5
 
-            def over(s: SceneState, k=k, hole=hole, dz=0.01):
-                return self._servo(s, k, hole, dz)
+            align = PegServo(k, hole, 0.01, L)
+            insert = PegServo(k, hole, -insert_depth, L)
+            nominal = (np.array([*hole[:2], carry_z]), rot)
+
+            def aligned(pc, k=k, hole=hole) -> bool:
+                return bool(np.linalg.norm(peg_end(pc.scene, k, L)[:2] - hole[:2]) < 0.0008)
 
             phases += [
                 Phase(f"approach{k}", grasp + [0, 0, 0.08], rot, tol=0.01, speed=0.3, skip_if=skip),
@@ -182,22 +190,57 @@ class PegInsertion(Task):
                       tol=0.01, skip_if=skip),
                 Phase(f"carry{k}", np.array([*hole[:2], carry_z]) + (grasp - peg0)[[0, 1, 2]] * [1, 1, 0], rot,
                       closure=close, grip_force=grip, speed=0.2, tol=0.01, skip_if=skip),
-                Phase(f"align{k}", over(scene), rot, closure=close, grip_force=grip, speed=0.08, tol=0.0015,
-                      hold_s=0.3, update=lambda s, f=over: (f(s), rot), skip_if=skip),
-                Phase(f"insert{k}", over(scene), rot, closure=close, grip_force=grip, speed=0.04, tol=0.004,
-                      update=lambda s, k=k, hole=hole: (self._servo(s, k, hole, -0.015), rot), skip_if=skip),
-                Phase(f"release{k}", over(scene), rot, tol=0.01, timeout_s=1.5,
-                      update=lambda s: (s.objects["hand"].pos, rot), done=lambda pc, f=done_k: f(pc.scene)),
-                Phase(f"retreat{k}", np.array([*hole[:2], carry_z]), rot, speed=0.2, tol=0.015),
+                Phase(f"align{k}", *nominal, closure=close, grip_force=grip, speed=0.08, tol=0.004,
+                      hold_s=0.3, update=align, done=aligned, skip_if=skip),
+                # into the hole far enough that its walls keep the peg upright, then let go with the
+                # fingers (the opened thumb would hang into the board, it opens once the hand is up)
+                Phase(f"insert{k}", *nominal, closure=close, grip_force=grip, speed=0.04, tol=0.004,
+                      update=insert, skip_if=skip),
+                # done once the peg has dropped home (or after a second: the runner only times a phase
+                # out while its target is not reached)
+                Phase(f"release{k}", *nominal, closure=thumb_only, tol=0.01, timeout_s=1.5,
+                      update=lambda s: (s.objects["hand"].pos, s.objects["hand"].mat),
+                      done=lambda pc, f=done_k: f(pc.scene) or pc.phase_time > 1.0),
+                Phase(f"retreat{k}", np.array([*hole[:2], carry_z]), rot, closure=thumb_only, speed=0.2, tol=0.015),
             ]
         return Skill(phases)
 
-    def _servo(self, scene: SceneState, k: int, hole: np.ndarray, dz: float) -> np.ndarray:
-        """tcp target that puts peg ``k``'s lower end over ``hole`` (xy) at ``dz`` above the board top,
-        from the perceived hand and peg poses (the peg's offset in the hand as it is now)."""
-        L = scene.values["peg_length"]
-        peg = scene.objects[f"peg{k}"]
+
+
+def peg_end(scene: SceneState, k: int, length: float) -> np.ndarray:
+    """Lower end of peg ``k`` (perceived)."""
+    peg = scene.objects[f"peg{k}"]
+    axis = peg.mat[:, 2] * (1.0 if peg.mat[2, 2] >= 0 else -1.0)
+    return peg.pos - axis * (length / 2)
+
+
+class PegServo:
+    """``Phase.update`` target that brings peg ``k``'s lower end over ``hole`` (xy) at ``dz`` above
+    the board's top, upright, from the perceived hand and peg poses (the peg as it sits in the hand
+    now). The hand is turned about the tcp by the rotation that makes the peg's axis vertical (a
+    peg tilted in the grasp by more than clearance / depth jams on the rim). Across xy the
+    correction is integrated: the arm's joint servos leave a steady offset of a millimetre or two
+    (the fingers' weight), as large as the clearance; the integral is bounded so that a peg caught
+    on the rim is not pushed sideways with the arm's full stiffness."""
+
+    def __init__(self, k: int, hole: np.ndarray, dz: float, length: float, gain: float = 0.3,
+                 max_offset: float = 0.004, max_tilt: float = np.radians(15.0)):
+        self.k, self.hole, self.dz, self.length = k, np.asarray(hole, dtype=float), dz, length
+        self.gain, self.max_offset, self.max_tilt = gain, max_offset, max_tilt
+        self.offset = np.zeros(2)
+
+    def target(self, scene: SceneState, integrate: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        hand = scene.objects["hand"]
+        peg = scene.objects[f"peg{self.k}"]
         axis = peg.mat[:, 2] * (1.0 if peg.mat[2, 2] >= 0 else -1.0)
-        bottom = peg.pos - axis * (L / 2)
-        tcp = scene.objects["hand"].pos
-        return tcp + np.array([hole[0] - bottom[0], hole[1] - bottom[1], hole[2] + dz - bottom[2]])
+        c = np.cross(axis, [0.0, 0.0, 1.0])
+        sin = np.linalg.norm(c)
+        upright = np.eye(3) if sin < 1e-6 else axis_angle_mat(c / sin, min(np.arcsin(min(sin, 1.0)), self.max_tilt))
+        end = hand.pos + upright @ (peg_end(scene, self.k, self.length) - hand.pos)
+        err = self.hole + np.array([0.0, 0.0, self.dz]) - end
+        if integrate:
+            self.offset = np.clip(self.offset + self.gain * err[:2], -self.max_offset, self.max_offset)
+        return hand.pos + err + np.array([*self.offset, 0.0]), upright @ hand.mat
+
+    def __call__(self, scene: SceneState) -> tuple[np.ndarray, np.ndarray]:
+        return self.target(scene, integrate=True)
