@@ -1,0 +1,152 @@
+"""The collector contract, the collection env, and the privileged ``oracle`` collector.
+
+A collector turns one (task, seed) into one recorded attempt, successful or not::
+
+    collector = make_collector("kinesthetic", {"operator.video_delay_ms": "0"})
+    env = make_collection_env(collector, "bottle_picking", "inspire", height=96, width=128)
+    episode = collector.collect(env, "bottle_picking", seed=0)      # -> benchmark.dataset.Episode
+
+``Episode.data`` (T frames at the policy rate, 10 Hz; frame 0 is the state after reset, frame T-1
+the state the attempt ended in), see :mod:`collectors.recording`:
+
+    front_rgb, wrist_rgb        (T, H, W, 3) uint8   (kinesthetic: with the operator visible)
+    tactile                     (T, 5, 120, 3) float32 N, pad frames (normal, shear-x, shear-y)
+    fingertip_force             (T, 5, 3) float32 N
+    ee_pose                     (T, 6) float32  tcp position (m), rotation vector (rad)
+    hand_qpos                   (T, 12) float32 rad
+    action                      (T, 6 + n_act + 5) float32 (collector-specific meaning, see each)
+    qpos, qvel                  (T, nq), (T, nv) float64  simulator state
+    mocap_pos, mocap_quat       (T, nmocap, 3), (T, nmocap, 4) float64 (operator bodies; nmocap may be 0)
+    time                        (T,) float64 s
+    phase                       (T,) int16 skill phase index (-1: none)
+    operator_mask_front/_wrist  (T, H, W) bool  pixels of the operator's bodies (all False without)
+
+``Episode.meta``: task, collector, hand, seed, success, failure_reason, duration_s (simulated
+demonstration time = human time), operator (parameters), model_fingerprint, collector_info,
+extra (image size, task and collector parameters, recorded model changes: what
+:func:`collectors.recording.episode_renderer` needs to rebuild the scene).
+"""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+import numpy as np
+
+from benchmark.dataset import Episode
+from benchmark.sim.scene import SceneConfig
+
+from .operator.params import OperatorParams
+
+
+class Collector:
+    """Base class. Subclasses set ``name`` and implement :meth:`collect`.
+
+    ``operator``: the simulated human's parameters (ignored by collectors without one).
+    ``max_demo_s``: cap on the simulated attempt (s); an attempt cut there fails with
+    ``failure_reason="capped"`` (tests, smoke runs). Other keyword parameters are refused unless a
+    subclass declares them in ``PARAMS`` (name -> default).
+    """
+
+    name: ClassVar[str] = "?"
+    PARAMS: ClassVar[dict] = {}
+
+    def __init__(self, operator: OperatorParams | None = None, max_demo_s: float | None = None, **params):
+        if isinstance(operator, dict):
+            operator = OperatorParams.from_overrides(operator)
+        self.operator = operator or OperatorParams()
+        self.max_demo_s = None if max_demo_s is None else float(max_demo_s)
+        unknown = set(params) - set(self.PARAMS)
+        if unknown:
+            raise ValueError(f"unknown {self.name} collector parameter(s) {sorted(unknown)}; "
+                             f"valid: {sorted(self.PARAMS) + ['max_demo_s', 'operator']}")
+        self.params = {**self.PARAMS, **params}
+
+    def scene_hooks(self, hand: str) -> list:
+        """MjSpec hooks ``hook(spec, hand_spec)`` adding the collector's bodies (e.g. the operator)."""
+        return []
+
+    def env_kwargs(self) -> dict:
+        """Extra keyword arguments for ``benchmark.make`` (e.g. force control off while recording)."""
+        return {}
+
+    def collector_params(self) -> dict:
+        """What rebuilds an identical collector (stored in the episode metadata)."""
+        return {**self.params, "max_demo_s": self.max_demo_s}
+
+    def collect(self, env, task_name: str, seed: int) -> Episode:
+        """One attempt on ``env`` (built by :func:`make_collection_env`), recorded whether it
+        succeeds or not."""
+        raise NotImplementedError
+
+    def _check_env(self, env, task_name: str) -> None:
+        if env.task.name != task_name:
+            raise ValueError(f"env was built for task {env.task.name!r}, asked to collect {task_name!r}")
+        if getattr(env, "kinedex_collector", self.name) != self.name:
+            raise ValueError(f"env was built for collector {env.kinedex_collector!r}; build it with "
+                             f"make_collection_env for {self.name!r}")
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(name={self.name!r})"
+
+
+def make_collection_env(collector: Collector, task: str, hand: str = "inspire", height: int = 96, width: int = 128,
+                        task_params: dict | None = None):
+    """The env a collector records on: rendering at ``height`` x ``width``, the collector's scene
+    hooks (operator bodies) and env options."""
+    import benchmark.env as E
+
+    kw = dict(collector.env_kwargs())
+    env = E.make(task, hand=hand, render=True, height=int(height), width=int(width), task_params=task_params,
+                 scene=SceneConfig(hooks=list(collector.scene_hooks(hand))), **kw)
+    env.kinedex_collector = collector.name
+    env.kinedex_task_params = dict(task_params or {})
+    return env
+
+
+class OracleCollector(Collector):
+    """Privileged demonstrations: :func:`collectors.oracle.run_oracle` (true state, no noise,
+    position-controlled hand with force targets), recorded. Action = the commanded action."""
+
+    name = "oracle"
+
+    def collect(self, env, task_name: str, seed: int) -> Episode:
+        from .oracle import run_oracle
+        from .recording import Recorder, build_meta
+
+        self._check_env(env, task_name)
+        w = env.world
+        rec = Recorder(env)
+        render = w.cfg.render
+        w.cfg.render = False          # env.step must not render: the recorder renders once per frame
+        cmds = []
+        cap = self.max_demo_s
+
+        class _Capped(Exception):
+            pass
+
+        def after_step(obs, action, info):
+            cmds.append(np.asarray(action, dtype=np.float32))
+            rec.frame(-1)
+            if cap is not None and w.time >= cap - 1e-9 and info["status"] == "running":
+                raise _Capped
+
+        try:
+            capped = False
+            try:
+                res = run_oracle(env, seed, recorder=after_step)
+                status = res.status
+            except _Capped:
+                capped, status = True, "capped"
+        finally:
+            w.cfg.render = render
+        # frame t was recorded after command t; the action taken after seeing frame t is t + 1
+        actions = np.stack(cmds[1:] + cmds[-1:])
+        data = rec.arrays(actions)
+        success = status == "success"
+        info = {"steps": len(cmds), "capped": capped}
+        return Episode(data, build_meta(env, self, task_name, seed, success, None if success else status,
+                                        float(w.time), info, rec))
+
+
+__all__ = ["Collector", "OracleCollector", "make_collection_env"]

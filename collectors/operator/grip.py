@@ -1,0 +1,234 @@
+"""How the simulated operator closes the hand and sets the grip force.
+
+Both strategies output a per-finger *closure* (5,), thumb first, in the units of the task skill's
+synergy (0 = the hand's open posture, 1 = the pinch where the pads meet at the grasp centre);
+closures above 1 are a flexion past the pinch posture (pressing). The collectors turn closures
+into robot targets: straps pulling the passive robot fingers (kinesthetic), or human finger poses
+that are tracked and retargeted (teleop). No force is ever commanded: the force on an object is
+what the straps' stiffness, or the servo stiffness of the retargeted hand, makes of the finger
+flexion the object resists.
+
+* :class:`ClosedLoopGrip` (kinesthetic, touch intact): closes at the human closing speed until
+  contact is felt, then adjusts the flexion on the felt normal force — delayed by the reflex
+  latency (74 ms, Johansson & Westling 1987), with a loop time constant of the loading phase and
+  a learnt estimate of the finger's force per flexion — towards the skill's grip force, raised to
+  ``grip_safety_margin`` x the felt slip force (load / friction) when the load demands it
+  (Westling & Johansson 1984); the load is the shear felt on top of the one present when the grip
+  was first established (the object's weight once lifted). A force within the force JND of the
+  target counts as reached.
+* :class:`OpenLoopGrip` (VR teleop, no haptics): closes along a minimum-jerk profile towards the
+  skill's closure; a contact is known only when it is *seen* (through the delayed video), and the
+  finger stops a visual reaction time later (190 ms): it keeps closing meanwhile. The operator
+  then squeezes open loop: without touch people grip with ≈2.3x the force they use with it
+  (Heijnsdijk et al. 2004; Wagner & Howe 2007). Squeezing with force F flexes a human fingertip
+  by F / k_h (k_h: fingertip stiffness of an active pinch, ``human_finger_stiffness_n_per_mm``);
+  the VR operator, closing on air, makes the posture she would make squeezing a real object with
+  2.3x the skill's grip force, i.e. an *extra flexion* after the seen contact of
+  ``dx = open_loop_grip_factor * grip_force / k_h`` of fingertip travel (e.g. 2.3 * 3 N / 0.5 N/mm
+  = 13.8 mm), converted to closure with the fingertip travel per unit closure. The retargeted robot
+  finger is position-servoed to that posture; its servo stiffness and the object turn the flexion
+  into force (with the Inspire servo at ~0.5 N/mm at the pad, about the same ratio; more where the
+  finger kept closing during the latency, less where the object yields). Then, with
+  ``move_and_wait``, she waits one loop delay to see the result.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .motor import min_jerk
+from .params import OperatorParams
+
+EPS = 1e-3
+
+
+class ClosedLoopGrip:
+    """Closed loop on felt force (kinesthetic).
+
+    In contact, the flexion rate is ``(F* - F_felt) / (K_est * tau)``: ``tau`` the force-loop
+    time constant, ``K_est`` the operator's estimate of the force gained per unit of flexion,
+    learnt from what is felt (the felt force change over the flexion made one reflex latency
+    earlier, since contact), starting from ``grip_stiffness_prior_n``; the rate never exceeds the
+    free closing speed."""
+
+    def __init__(self, params: OperatorParams, friction: float = 1.0, c_max: float = 2.5):
+        self.p = params
+        self.mu = float(friction)
+        self.c_max = c_max
+        self.reset()
+
+    def reset(self, c0=None) -> None:
+        self.c = np.zeros(5) if c0 is None else np.asarray(c0, dtype=float).copy()
+        self.force_target = np.zeros(5)
+        self._settled = np.ones(5, dtype=bool)
+        self._hist: list[tuple[float, np.ndarray]] = []
+        self._contact = np.zeros(5, dtype=bool)
+        self._c_on = np.zeros(5)
+        self._f_on = np.zeros(5)
+        self.k_est = np.full(5, self.p.grip_stiffness_prior_n)
+        self._shear0 = np.full(5, np.nan)
+
+    def _closure_at(self, t: float) -> np.ndarray:
+        """The closure one reflex latency ago: the flexion the felt force answers to."""
+        lag = 1e-3 * self.p.reflex_latency_ms
+        for ts, c in reversed(self._hist):
+            if ts <= t - lag + 1e-9:
+                return c
+        return self._hist[0][1] if self._hist else self.c
+
+    def step(self, t: float, dt: float, target, grip_force, normal, shear) -> np.ndarray:
+        """Advance by ``dt`` with the skill's closure and grip-force targets and the felt (already
+        delayed) normal and shear forces, all (5,). Returns the closure (5,)."""
+        p = self.p
+        rate = 1.0 / p.finger_close_time_s
+        tau = 1e-3 * p.grip_force_time_constant_ms
+        target = np.asarray(target, dtype=float)
+        grip = np.asarray(grip_force, dtype=float)
+        normal = np.asarray(normal, dtype=float)
+        touching = normal > p.touch_force_n
+        # the load the grip must carry: the shear gained since the grip was first established (a
+        # pinch on an object resting on its support has shear of its own; lifting adds the load)
+        shear = np.asarray(shear, dtype=float)
+        load = np.where(np.isnan(self._shear0), 0.0, np.maximum(shear - np.nan_to_num(self._shear0), 0.0))
+        f_star = np.maximum(grip, p.grip_safety_margin * load / self.mu)
+        self.force_target = np.where(grip > 0, f_star, 0.0)
+        c_then = self._closure_at(t)
+        settled = np.zeros(5, dtype=bool)
+        for i in range(5):
+            c = self.c[i]
+            if grip[i] > 0 and touching[i]:
+                if not self._contact[i]:
+                    self._contact[i], self._c_on[i], self._f_on[i] = True, c_then[i], normal[i]
+                dc_felt = c_then[i] - self._c_on[i]
+                if dc_felt > 0.05:          # refine slowly from what is felt
+                    k_meas = (normal[i] - self._f_on[i]) / dc_felt
+                    k_meas = float(np.clip(k_meas, 0.5 * p.grip_stiffness_prior_n, 10.0 * p.grip_stiffness_prior_n))
+                    self.k_est[i] += 0.05 * (k_meas - self.k_est[i])
+                dc = (f_star[i] - normal[i]) / (self.k_est[i] * tau)
+                c = min(c + float(np.clip(dc, -rate, rate)) * dt, self.c_max)
+                settled[i] = normal[i] >= (1.0 - p.force_jnd) * f_star[i]
+                if settled[i] and np.isnan(self._shear0[i]):
+                    self._shear0[i] = shear[i]
+            else:
+                if not touching[i]:
+                    self._contact[i] = False
+                    self._shear0[i] = np.nan
+                if target[i] > c + EPS or (grip[i] > 0 and c < self.c_max):
+                    # closing (guarded): stop at the first felt contact; with a grip target keep
+                    # searching past the planned closure until something is felt
+                    if touching[i]:
+                        settled[i] = True
+                    else:
+                        limit = self.c_max if grip[i] > 0 and c >= target[i] - EPS else target[i]
+                        c = min(c + rate * dt, limit)
+                        settled[i] = grip[i] <= 0 and c >= target[i] - EPS
+                else:
+                    c = max(c - rate * dt, target[i])
+                    settled[i] = c <= target[i] + EPS
+            self.c[i] = max(c, 0.0)
+        self._settled = settled
+        self._hist.append((t, self.c.copy()))
+        if len(self._hist) > 64:
+            del self._hist[:16]
+        return self.c.copy()
+
+    def settled(self) -> np.ndarray:
+        return self._settled.copy()
+
+
+class OpenLoopGrip:
+    """Close until contact is seen, then squeeze open loop (VR teleop)."""
+
+    def __init__(self, params: OperatorParams, tip_travel, loop_delay: float, c_max: float = 2.0):
+        """``tip_travel`` (5,): fingertip travel (m) per unit closure; ``loop_delay`` (s): from a
+        finger motion to seeing it (command path + video)."""
+        self.p = params
+        self.tip_travel = np.maximum(np.asarray(tip_travel, dtype=float), 1e-3)
+        self.loop_delay = float(loop_delay)
+        self.c_max = c_max
+        self.c = np.zeros(5)
+        self._seg = [None] * 5           # (t0, T, c0, c1)
+        self._target = np.full(5, np.nan)
+        self._grip = np.zeros(5)
+        self._stage = ["idle"] * 5       # idle | closing | reacting | squeezing | waiting | holding | opening
+        self._t_mark = np.zeros(5)
+        self._squeezed = np.zeros(5, dtype=bool)
+        self._settled = np.ones(5, dtype=bool)
+
+    def reset(self, c0=None) -> None:
+        self.__init__(self.p, self.tip_travel, self.loop_delay, self.c_max)
+        if c0 is not None:
+            self.c = np.asarray(c0, dtype=float).copy()
+
+    def overgrip_closure(self, grip_force) -> np.ndarray:
+        """Extra closure squeezed in after a seen contact for grip-force targets (5,) N."""
+        dx = self.p.open_loop_grip_factor * np.asarray(grip_force, dtype=float) / (
+            1e3 * self.p.human_finger_stiffness_n_per_mm)
+        return dx / self.tip_travel
+
+    def _move(self, i: int, t: float, c1: float, T: float | None = None) -> None:
+        c0 = self.c[i]
+        if T is None:
+            T = max(self.p.finger_close_time_s * abs(c1 - c0), 0.1)
+        self._seg[i] = (t, T, c0, c1)
+
+    def _pos(self, i: int, t: float) -> float:
+        seg = self._seg[i]
+        if seg is None:
+            return self.c[i]
+        t0, T, c0, c1 = seg
+        return float(c0 + (c1 - c0) * min_jerk((t - t0) / T))
+
+    def _seg_done(self, i: int, t: float) -> bool:
+        seg = self._seg[i]
+        return seg is None or t >= seg[0] + seg[1]
+
+    def step(self, t: float, dt: float, target, grip_force, seen_normal) -> np.ndarray:
+        """Advance to time ``t`` with the skill's closure and grip-force targets and the normal
+        forces seen in the (delayed) video, all (5,). Returns the closure (5,)."""
+        p = self.p
+        target = np.asarray(target, dtype=float)
+        grip = np.asarray(grip_force, dtype=float)
+        seen = np.asarray(seen_normal, dtype=float) > p.touch_force_n
+        wait = self.loop_delay if p.move_and_wait else 0.0
+        for i in range(5):
+            if not (abs(target[i] - self._target[i]) < EPS and (grip[i] > 0) == (self._grip[i] > 0)):
+                carried = self._stage[i] in ("squeezing", "waiting", "holding") and self._squeezed[i] and grip[i] > 0
+                self._target[i], self._grip[i] = target[i], grip[i]
+                if not carried:                       # (a grasp carried into the next phase stays)
+                    self._squeezed[i] = False
+                    if abs(target[i] - self.c[i]) > EPS:
+                        self._stage[i] = "closing" if target[i] > self.c[i] else "opening"
+                        self._move(i, t, target[i])
+                    else:
+                        self._stage[i] = "holding"
+            st = self._stage[i]
+            if st in ("closing", "waiting", "holding") and seen[i] and not self._squeezed[i] \
+                    and target[i] > EPS and (st == "closing" or grip[i] > 0):
+                self._stage[i], self._t_mark[i] = "reacting", t + 1e-3 * p.visual_reaction_ms
+            elif st == "closing" and self._seg_done(i, t):
+                self._stage[i], self._t_mark[i] = "waiting", t + wait      # look again after a loop delay
+            elif st == "reacting" and t >= self._t_mark[i]:
+                self.c[i] = self._pos(i, t)
+                self._squeezed[i] = True
+                if grip[i] > 0:
+                    self._stage[i] = "squeezing"
+                    self._move(i, t, min(self.c[i] + self.overgrip_closure(grip)[i], self.c_max), p.squeeze_time_s)
+                else:
+                    self._seg[i] = None
+                    self._stage[i], self._t_mark[i] = "waiting", t + wait
+            elif st == "squeezing" and self._seg_done(i, t):
+                self._stage[i], self._t_mark[i] = "waiting", t + wait
+            elif st == "waiting" and t >= self._t_mark[i]:
+                self._stage[i] = "holding"
+            elif st == "opening" and self._seg_done(i, t):
+                self._stage[i] = "holding"
+            self.c[i] = self._pos(i, t)
+            self._settled[i] = self._stage[i] == "holding"
+        return self.c.copy()
+
+    def settled(self) -> np.ndarray:
+        return self._settled.copy()
+
+
+__all__ = ["ClosedLoopGrip", "OpenLoopGrip"]

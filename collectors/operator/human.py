@@ -1,0 +1,297 @@
+"""The simulated person: executes a task's :class:`~benchmark.tasks.Skill` like a human.
+
+Every control tick (100 Hz) :meth:`HumanOperator.tick` takes what the operator's senses report and
+returns where the operator's hand is (the tcp pose the hand means, in world coordinates), its
+planned velocity and acceleration, and the finger closures. The collectors turn that into robot
+motion through their interface (spring-coupled kinesthetic guiding, or tracked VR teleoperation).
+
+Behaviour, phase by phase:
+
+* The skill is planned from the *seen* scene (pose errors, delayed video), when the operator first
+  looks and again on every retry.
+* Reaching: at each look the operator compares the phase target with where the robot hand is seen;
+  outside the phase tolerance (orientation: ``rot_tol_deg``) a submovement (Fitts time, minimum-jerk
+  profile with a slow final phase, endpoint noise; :mod:`.motor`) moves the operator's own hand by
+  the seen error. Free moves go as fast as human limits allow; with an object held the average
+  speed stays within the phase's ``speed`` (the task's careful transport). The end of a move is
+  judged once the seen hand has stopped (``settle_speed``). The next look comes one
+  visual-correction latency (110 ms) after the move ends, plus, with ``move_and_wait``, one loop
+  delay (command path + video) for the video to show the result (Ferrell 1965). Inside the
+  tolerance the operator holds and keeps looking.
+* Fingers: the grip strategy of the interface (:mod:`.grip`) runs every tick.
+* A phase is reached when on target with the hand settled; after its ``hold_s`` its ``done``
+  predicate (on the seen scene and the felt, or seen, fingertip forces) ends it. A phase that runs
+  past its ``timeout_s`` is abandoned, as the skill contract says (recorded).
+* Retries: when a held object is lost (no gripping finger in contact, noticed after the reflex
+  latency when felt, a visual reaction time when seen), or when the task does not look done
+  ``outcome_wait_s`` after the last phase, the operator looks again, re-plans the skill from the
+  seen scene and starts over (re-approach), up to ``max_retries`` times; after ``give_up_s`` of
+  demonstration time, or past the retry bound, the operator gives up.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from benchmark.sim.geometry import mat_to_rotvec, rotvec_to_mat
+from benchmark.tasks import Percept, Phase
+
+from .motor import MotorSystem, Submovement
+from .params import OperatorParams
+from .perception import Seen, Senses
+
+
+@dataclass
+class HumanCommand:
+    """The operator's hand this tick: intended tcp pose (world), planned velocity and acceleration
+    (m/s, m/s^2), finger closures (5,), the phase index (-1 before the plan / after the skill),
+    planned angular velocity and acceleration (world, rad/s, rad/s^2)."""
+
+    pos: np.ndarray
+    rot: np.ndarray
+    vel: np.ndarray
+    acc: np.ndarray
+    closure: np.ndarray
+    phase: int
+    angvel: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    angacc: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+
+@dataclass
+class PhaseLog:
+    name: str
+    t_start: float
+    t_end: float | None = None
+    outcome: str = ""           # done | timeout | skipped | retry:<reason>
+
+
+@dataclass
+class HumanState:
+    retries: int = 0
+    retry_reasons: list[str] = field(default_factory=list)
+    phases: list[PhaseLog] = field(default_factory=list)
+    submovements: int = 0
+    corrective: int = 0
+    gave_up: str = ""
+
+
+class HumanOperator:
+    """See the module docstring. ``grip`` is a :class:`~.grip.ClosedLoopGrip` (with haptic senses)
+    or an :class:`~.grip.OpenLoopGrip`."""
+
+    def __init__(self, params: OperatorParams, rng: np.random.Generator, task, hand, senses: Senses, grip,
+                 tcp_pos, tcp_rot, t0: float = 0.0):
+        self.p = params
+        self.rng = rng
+        self.task, self.hand = task, hand
+        self.senses = senses
+        self.grip = grip
+        self.motor = MotorSystem(params, rng)
+        self.h_pos = np.asarray(tcp_pos, dtype=float).copy()
+        self.h_rot = np.asarray(tcp_rot, dtype=float).copy()
+        self.sub: Submovement | None = None
+        self.skill = None
+        self.index = 0
+        self.t0 = t0
+        self.next_look = t0 + 1e-3 * params.visual_correction_ms
+        self.phase_start = t0
+        self.reached_at: float | None = None
+        self.on_target = False
+        self.held = False
+        self.lost_since: float | None = None
+        self.finished_at: float | None = None
+        self.state = HumanState()
+        self._closure_target = np.zeros(5)
+        self._grip_target = np.zeros(5)
+        self._c = np.zeros(5)
+        self.rot_tol = np.radians(params.rot_tol_deg)
+
+    # ------------------------------------------------------------------ status
+    @property
+    def gave_up(self) -> bool:
+        return bool(self.state.gave_up)
+
+    @property
+    def finished(self) -> bool:
+        return self.skill is not None and self.index >= len(self.skill)
+
+    @property
+    def phase(self) -> Phase | None:
+        if self.skill is None or self.finished:
+            return None
+        return self.skill.phases[self.index]
+
+    def info(self) -> dict:
+        s = self.state
+        done = sum(1 for ph in s.phases if ph.outcome == "done")
+        return {"retries": s.retries, "retry_reasons": list(s.retry_reasons), "phases_completed": done,
+                "phase_log": [[ph.name, round(ph.t_start, 3), None if ph.t_end is None else round(ph.t_end, 3),
+                               ph.outcome] for ph in s.phases],
+                "submovements": s.submovements, "corrective_submovements": s.corrective,
+                "gave_up": s.gave_up}
+
+    # ------------------------------------------------------------------ phases
+    def _percept(self, seen: Seen, force, t: float) -> Percept:
+        return Percept(seen.scene, seen.tcp_pos, seen.tcp_rot, np.asarray(force, dtype=float), t - self.phase_start)
+
+    def _start_phase(self, t: float, seen: Seen, force) -> None:
+        while not self.finished:
+            ph = self.phase
+            if ph.skip_if is not None and ph.skip_if(Percept(seen.scene, seen.tcp_pos, seen.tcp_rot,
+                                                             np.asarray(force, dtype=float), 0.0)):
+                self.state.phases.append(PhaseLog(ph.name, t, t, "skipped"))
+                self.index += 1
+                continue
+            self.state.phases.append(PhaseLog(ph.name, t))
+            self._closure_target = np.asarray(ph.closure, dtype=float)
+            self._grip_target = np.asarray(ph.grip_force, dtype=float)
+            if not np.any(self._grip_target > 0):
+                self.held = False
+            break
+        self.phase_start = t
+        self.reached_at = None
+        self.on_target = False
+        self.lost_since = None
+        if self.sub is None or self.sub.done(t):
+            self.next_look = t
+        if self.finished:
+            self.finished_at = t
+
+    def _end_phase(self, t: float, outcome: str) -> None:
+        log = self.state.phases[-1]
+        log.t_end, log.outcome = t, outcome
+        if outcome == "done" and np.any(self._grip_target > 0):
+            self.held = True
+        self.index += 1
+
+    def retry(self, t: float, reason: str) -> None:
+        """Start over: look again, re-plan from the seen scene, re-approach."""
+        if self.state.phases and self.state.phases[-1].t_end is None:
+            self.state.phases[-1].t_end, self.state.phases[-1].outcome = t, f"retry:{reason}"
+        self.state.retries += 1
+        self.state.retry_reasons.append(reason)
+        if self.state.retries > self.p.max_retries:
+            self.state.gave_up = f"retries_exhausted:{reason}"
+            return
+        self.senses.view.new_look()
+        self.skill = None
+        self.index = 0
+        self.held = False
+        self.finished_at = None
+        self.sub = None
+        self.next_look = t + 1e-3 * self.p.visual_reaction_ms
+
+    # ------------------------------------------------------------------ the loop
+    def _latency(self) -> float:
+        return 1e-3 * self.p.visual_correction_ms + (self.senses.loop_delay if self.p.move_and_wait else 0.0)
+
+    def _target(self, ph: Phase, seen: Seen) -> tuple[np.ndarray, np.ndarray]:
+        if ph.update is not None:
+            pos, rot = ph.update(seen.scene)
+        else:
+            pos, rot = ph.pos, ph.rot
+        return np.asarray(pos, dtype=float), np.asarray(rot, dtype=float)
+
+    def _look(self, t: float, seen: Seen) -> None:
+        ph = self.phase
+        if seen.tcp_speed > self.p.settle_speed:        # judge the end of a movement once it stopped
+            self.next_look = t + 0.02
+            return
+        pos, rot = self._target(ph, seen)
+        e = pos - seen.tcp_pos
+        er = mat_to_rotvec(rot @ np.asarray(seen.tcp_rot).T)
+        if np.linalg.norm(e) < ph.tol and np.linalg.norm(er) < self.rot_tol:
+            self.on_target = True
+            self.next_look = t + 1e-3 * self.p.visual_correction_ms
+            return
+        self.on_target = False
+        hp, hr = self.hand_pose(t)
+        kind = "primary" if self.reached_at is None and not self._moved_in_phase else "corrective"
+        # with an object in hand the operator keeps to the task's transport speed (careful carrying
+        # is part of the task instruction); free moves only to the human limits
+        care = ph.speed if self.held and ph.speed > 0 else None
+        self.sub = self.motor.plan(t, hp, hr, hp + e, rotvec_to_mat(er) @ hr, 2 * ph.tol, 2 * self.rot_tol, kind,
+                                   mean_speed=care)
+        self._moved_in_phase = True
+        self.state.submovements += 1
+        self.state.corrective += kind == "corrective"
+        self.next_look = self.sub.t_end + self._latency()
+
+    _moved_in_phase = False
+
+    def hand_pose(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        if self.sub is None:
+            return self.h_pos, self.h_rot
+        return self.sub.pose(t)
+
+    def tick(self, t: float, dt: float) -> HumanCommand:
+        p = self.p
+        seen = self.senses.seen(t)
+        felt = self.senses.felt(t)
+        force = felt[0] if felt is not None else seen.normal
+        if not self.gave_up and t - self.t0 > p.give_up_s:
+            self.state.gave_up = "give_up_time"
+        if not self.gave_up:
+            if self.skill is None and t >= self.next_look:
+                self.skill = self.task.skill(seen.scene, self.hand)
+                self.index = 0
+                self._moved_in_phase = False
+                self._start_phase(t, seen, force)
+            ph = self.phase
+            if ph is not None:
+                if (self.sub is None or self.sub.done(t)) and t >= self.next_look:
+                    self._look(t, seen)
+                settled = bool(np.all(self.grip.settled()))
+                if self.on_target and settled and self.reached_at is None:
+                    self.reached_at = t
+                if self.reached_at is not None and t - self.reached_at >= ph.hold_s - 1e-9:
+                    if ph.done is None or ph.done(self._percept(seen, force, t)):
+                        self._end_phase(t, "done")
+                        self._moved_in_phase = False
+                        self._start_phase(t, seen, force)
+                elif t - self.phase_start > ph.timeout_s:
+                    self._end_phase(t, "timeout")
+                    self._moved_in_phase = False
+                    self._start_phase(t, seen, force)
+                self._check_slip(t, force, felt is not None)
+        # fingers
+        if felt is not None:
+            self._c = self.grip.step(t, dt, self._closure_target, self._grip_target, felt[0], felt[1])
+        else:
+            self._c = self.grip.step(t, dt, self._closure_target, self._grip_target, seen.normal)
+        pos, rot = self.hand_pose(t)
+        idx = -1 if self.phase is None else self.index
+        sub = self.sub
+        if sub is None or sub.done(t):
+            z = np.zeros(3)
+            return HumanCommand(pos, rot, z, z, self._c.copy(), idx)
+        return HumanCommand(pos, rot, sub.velocity(t), sub.acceleration(t), self._c.copy(), idx,
+                            sub.angular_velocity(t), sub.angular_acceleration(t))
+
+    def _check_slip(self, t: float, force, haptic: bool) -> None:
+        ph = self.phase
+        if ph is None or not self.held:
+            self.lost_since = None
+            return
+        gripping = np.asarray(ph.grip_force) > 0
+        if not gripping.any():
+            return
+        if np.any(np.asarray(force)[gripping] > self.p.touch_force_n):
+            self.lost_since = None
+            return
+        self.lost_since = t if self.lost_since is None else self.lost_since
+        notice = 1e-3 * (self.p.reflex_latency_ms if haptic else self.p.visual_reaction_ms)
+        if t - self.lost_since >= notice:
+            self.retry(t, "slipped")
+
+    def outcome(self, t: float, success: bool) -> None:
+        """Called by the collector every policy step: retry when the finished skill did not end in
+        success within ``outcome_wait_s``."""
+        if self.finished and not success and not self.gave_up and self.finished_at is not None \
+                and t - self.finished_at > self.p.outcome_wait_s:
+            self.retry(t, "not_done")
+
+
+__all__ = ["HumanCommand", "HumanOperator", "HumanState", "PhaseLog"]

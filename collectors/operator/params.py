@@ -1,0 +1,187 @@
+"""Every parameter of the simulated human operator: one dataclass, each field with its unit, its
+default and the source of the default (``/work/shared/OPERATOR_MODEL.md``).
+
+Tags in ``source``: ``[R]`` recalled published value (check the primary source), ``[EST]`` estimate
+without a published figure, given with the range it was taken from; estimates sit at the middle
+of their range. Published values are used as published. None of them is tuned to reproduce the
+KineDex paper's outcomes: a mismatch with the paper is a finding, not a knob.
+
+Overrides come as a dotted dict, as the CLI and the pipeline pass them::
+
+    OperatorParams.from_overrides({"operator.video_delay_ms": "0"})
+
+with conversion to the field's type and an error that lists the valid names.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field, fields
+from typing import Any
+
+PREFIX = "operator."
+
+
+def _p(default, unit: str, source: str):
+    return field(default=default, metadata={"unit": unit, "source": source})
+
+
+@dataclass(frozen=True)
+class OperatorParams:
+    # ------------------------------------------------------------------ perception
+    direct_pos_error_mm: float = _p(2.0, "mm", "[EST] 1-3 mm: pose error of an object seen directly at arm's length, "
+                                                "sd per axis, drawn once per look (per attempt)")
+    direct_rot_error_deg: float = _p(2.0, "deg", "[EST] 1-3 deg: yaw error of an object seen directly, sd")
+    video_delay_ms: float = _p(120.0, "ms", "stereo video glass-to-glass delay, 120 (88-135): Pollen Robotics "
+                                             "Reachy 2 latency notes (135 ms on Quest 2); Wi-Fi streaming reports")
+    command_delay_ms: float = _p(74.0, "ms", "command path hand -> robot, Pollen Robotics Reachy 2 latency notes; "
+                                             "includes the hand-tracking delay (tracking_delay_ms)")
+    hmd_depth_scale: float = _p(0.87, "1", "[EST] middle of 0.74 (distance compression in room-scale HMD studies, "
+                                           "Renner et al., ACM Comput Surv 46(2) 2013) and 1.0 (small within 55 cm, "
+                                           "Naceri & Chellali, Presence 2011): distances along the view ray, as "
+                                           "seen through the stereo video, are scaled by this about the camera")
+    stereo_depth_error_mm: float = _p(5.0, "mm", "[EST] 2-10 mm: sd of the depth (along the view ray) of an object "
+                                                 "seen in the stereo video at ~0.7 m, drawn once per look")
+    video_rot_error_deg: float = _p(3.0, "deg", "[EST] 2-4 deg: yaw error of an object seen in the video, sd")
+    head_camera_x: float = _p(0.05, "m", "[EST] stereo head camera of the teleop rig, world x (behind the table "
+                                         "edge, above the robot base, as in Open-TeleVision's active neck)")
+    head_camera_z: float = _p(0.75, "m", "[EST] stereo head camera height above the table, world z")
+    # ------------------------------------------------------------------ VR hand tracking (teleop)
+    tracking_pos_error_mm: float = _p(11.0, "mm", "fingertip position error, 11 mm mean: Abdlkarim et al., Behav "
+                                                  "Res Methods 56:1052 (2023), Quest 2")
+    tracking_angle_error_deg: float = _p(9.6, "deg", "finger joint-angle error, 9.6 deg mean: Abdlkarim et al. 2023")
+    tracking_delay_ms: float = _p(45.0, "ms", "hand-tracking delay, 45 (38-45): Abdlkarim et al. 2023")
+    tracking_rate_hz: float = _p(30.0, "Hz", "tracking rate, 30 Hz default mode: Meta developer docs, hands")
+    tracking_dropout_p: float = _p(0.1, "1", "[EST] 0.05-0.2: per-frame dropout of a self-occluded finger, "
+                                             "last pose held")
+    # ------------------------------------------------------------------ human motor control
+    visual_reaction_ms: float = _p(190.0, "ms", "visual reaction time: Kosinski, reaction-time review (Welford "
+                                                "1980); used to react to an unexpected seen event (contact)")
+    visual_correction_ms: float = _p(110.0, "ms", "online visual correction of a reach: Brenner & Smeets, "
+                                                  "doi:10.1068/v970104; latency of every (corrective) submovement "
+                                                  "planned from what is seen")
+    reflex_latency_ms: float = _p(74.0, "ms", "slip-triggered grip-force increase, 74 +- 9 ms: Johansson & "
+                                              "Westling, Exp Brain Res 66:141 (1987); delay of every felt force")
+    fitts_a_ms: float = _p(12.8, "ms", "[R] Fitts' law (Shannon form) intercept: MacKenzie, HCI 7:91 (1992)")
+    fitts_b_ms_per_bit: float = _p(94.7, "ms/bit", "[R] Fitts' law slope: MacKenzie, HCI 7:91 (1992)")
+    endpoint_sd_per_width: float = _p(1 / 4.133, "1", "endpoint sd per effective target width, W_e = 4.133 sd "
+                                                      "(MacKenzie 1992): with the Fitts movement time this makes "
+                                                      "the endpoint noise signal dependent (sd ~ amplitude at a "
+                                                      "given time)")
+    slow_phase_start: float = _p(0.75, "1", "reach profile: slow final phase from ~75% of the movement time: "
+                                            "Jeannerod, J Mot Behav 16:235 (1984)")
+    slow_phase_distance: float = _p(0.1, "1", "[EST] 0.05-0.15: fraction of the amplitude covered in the slow "
+                                              "final phase")
+    peak_hand_speed: float = _p(1.0, "m/s", "[EST] peak hand speed, 1.0 (0.5-1.5) m/s")
+    peak_wrist_speed: float = _p(3.0, "rad/s", "[EST] 2-4 rad/s: peak hand rotation speed in careful manipulation")
+    settle_speed: float = _p(0.03, "m/s", "[EST] 0.02-0.05 m/s: the seen hand counts as stopped below this "
+                                          "speed; a movement's end is judged (and corrected) once it stopped")
+    rot_tol_deg: float = _p(4.5, "deg", "[EST] 3-6 deg: orientation error a person accepts as on target")
+    finger_close_time_s: float = _p(0.5, "s", "[EST] 0.3-0.7 s: closing the hand from open to the pinch, the "
+                                              "grasp component of a reach (Jeannerod 1984)")
+    touch_force_n: float = _p(0.2, "N", "[EST] 0.1-0.3 N: fingertip normal force felt (kinesthetic) or seen "
+                                        "(video: a visible touch) as contact")
+    grip_force_time_constant_ms: float = _p(100.0, "ms", "[EST] 70-130 ms: time constant of the felt-force loop; the "
+                                                         "grip force reaches its target within ~3 of them, the "
+                                                         "0.2-0.4 s loading phase of a precision grip (Johansson & "
+                                                         "Westling 1984)")
+    grip_stiffness_prior_n: float = _p(10.0, "N", "[EST] 5-15 N per unit closure: the operator's first guess of how "
+                                                  "much force a finger gains per unit of further flexion at contact, "
+                                                  "refined from what is felt")
+    contact_integration_ms: float = _p(30.0, "ms", "[EST] 20-40 ms: contact forces are felt (or seen) averaged "
+                                                   "over this window, not from one instant")
+    force_jnd: float = _p(0.1, "1", "[R] Weber fraction of force perception, 7-12%: Jones, Exp Brain Res (1989); a "
+                                    "felt force within it of the target counts as reached")
+    grip_safety_margin: float = _p(1.25, "1", "[R] grip force over the slip force with touch intact, 1.1-1.4: "
+                                              "Westling & Johansson (1984); middle of the range")
+    open_loop_grip_factor: float = _p(2.3, "1", "grip force without touch / force feedback over the force used "
+                                                "with it, 6.8 N vs 3.0 N: Heijnsdijk et al., Surg Endosc (2004); "
+                                                "Wagner & Howe, Presence 16(3) (2007)")
+    human_finger_stiffness_n_per_mm: float = _p(0.5, "N/mm", "[EST] 0.2-0.8 N/mm: stiffness of an active human "
+                                                             "fingertip in a pinch; the VR operator who means to "
+                                                             "squeeze with a force F flexes F / stiffness beyond "
+                                                             "the seen contact (see grip.py)")
+    squeeze_time_s: float = _p(0.3, "s", "[EST] 0.2-0.4 s: duration of the grip-force rise of a precision grip "
+                                         "(loading phase, Johansson & Westling 1984)")
+    move_and_wait: bool = _p(True, "bool", "strategy under delay: each open-loop move is followed by a wait of one "
+                                           "loop delay: Ferrell, IEEE Trans HFE 6:24 (1965)")
+    # ------------------------------------------------------------------ kinesthetic coupling
+    arm_stiffness_n_per_m: float = _p(500.0, "N/m", "[R] human hand endpoint stiffness in posture, ~200-800 N/m: "
+                                                    "Mussa-Ivaldi, Hogan & Bizzi, J Neurosci 5:2732 (1985); middle")
+    arm_damping_ns_per_m: float = _p(20.0, "N s/m", "[EST] 10-30 N s/m: hand endpoint viscosity, order of Tsuji "
+                                                    "et al., Biol Cybern 72:475 (1995)")
+    wrist_stiffness_nm_per_rad: float = _p(5.0, "N m/rad", "[EST] 2-8 N m/rad: rotational stiffness of the hand "
+                                                           "holding the robot hand (wrist + forearm)")
+    wrist_damping_nms_per_rad: float = _p(0.3, "N m s/rad", "[EST] 0.1-0.5 N m s/rad: its viscosity")
+    arm_internal_model: float = _p(1.0, "1", "[EST] 0-1: fraction of the robot arm's inertia the operator's "
+                                             "feedforward compensates once adapted to it (internal models: "
+                                             "Shadmehr & Mussa-Ivaldi, J Neurosci 14:3208, 1994); 0 = none")
+    strap_stiffness_nm_per_rad: float = _p(0.5, "N m/rad", "[EST] 0.2-0.8 N m/rad: human finger joint stiffness "
+                                                           "in series with a strap, per robot finger joint")
+    strap_damping_nms_per_rad: float = _p(0.01, "N m s/rad", "[EST] 0.005-0.02 N m s/rad: its viscosity")
+    # ------------------------------------------------------------------ task-level behaviour
+    max_retries: int = _p(3, "1", "[EST] 2-4: re-approaches of a failed phase (slip, timeout) before giving up")
+    give_up_s: float = _p(120.0, "s", "[EST] 60-180 s: demonstration time after which the operator gives up")
+    outcome_wait_s: float = _p(2.0, "s", "[EST] 1-3 s: wait for the task to look done after the last phase, "
+                                         "then retry")
+
+    # ------------------------------------------------------------------ helpers
+    @classmethod
+    def names(cls) -> list[str]:
+        return [f.name for f in fields(cls)]
+
+    @classmethod
+    def describe(cls) -> list[dict]:
+        """One row per parameter: name, default, unit, source."""
+        return [{"name": f.name, "default": f.default, "unit": f.metadata["unit"], "source": f.metadata["source"]}
+                for f in fields(cls)]
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+    def replace(self, **kw) -> OperatorParams:
+        return self.from_overrides(kw, base=self)
+
+    @classmethod
+    def from_overrides(cls, overrides: dict | None = None, base: OperatorParams | None = None) -> OperatorParams:
+        """``{"operator.video_delay_ms": "0", "give_up_s": 60}`` -> params. Keys may carry the
+        ``operator.`` prefix; values may be strings (converted to the field's type)."""
+        base = base or cls()
+        if not overrides:
+            return base
+        types = {f.name: type(f.default) for f in fields(cls)}
+        kw = {}
+        for key, value in overrides.items():
+            name = key[len(PREFIX):] if key.startswith(PREFIX) else key
+            if name not in types:
+                raise ValueError(f"unknown operator parameter {key!r}; valid: "
+                                 + ", ".join(PREFIX + n for n in types))
+            kw[name] = _convert(name, value, types[name])
+        return dataclasses.replace(base, **kw)
+
+
+def _convert(name: str, value, typ):
+    try:
+        if typ is bool:
+            if isinstance(value, str):
+                v = value.strip().lower()
+                if v in ("1", "true", "yes", "on"):
+                    return True
+                if v in ("0", "false", "no", "off"):
+                    return False
+                raise ValueError(value)
+            return bool(value)
+        if typ is int:
+            f = float(value)
+            if f != int(f):
+                raise ValueError(value)
+            return int(f)
+        v = float(value)
+        if v != v:
+            raise ValueError(value)
+        return v
+    except (TypeError, ValueError):
+        raise ValueError(f"operator parameter {PREFIX}{name} needs a {typ.__name__}, got {value!r}") from None
+
+
+__all__ = ["OperatorParams", "PREFIX"]

@@ -1,0 +1,210 @@
+"""What the simulated operator perceives, and when.
+
+* :class:`DelayBuffer` — time-stamped samples; ``get(t)`` returns the newest sample taken at or
+  before ``t - delay`` (the oldest one while nothing is that old). It models every latency of the
+  operator: the stereo video's glass-to-glass delay, the reflex latency of felt forces.
+* :class:`ViewModel` — how seen positions differ from the truth. Direct view (the kinesthetic
+  teacher standing at the table): a small pose error per object, drawn once per look. Streamed
+  stereo video (the VR operator): seen from the head camera, distances along the view ray are
+  compressed about the camera by ``hmd_depth_scale`` (directions stay right, so the seen world is
+  a scaled copy of the real one: a reach planned from a seen displacement falls short by the
+  same factor), plus a depth error along the ray and a small lateral error per object. The robot
+  hand is seen through the same mapping without the per-object errors, so errors between hand and
+  object vanish as the hand reaches the object while open-loop moves planned from afar miss.
+* :class:`Snapshot` — one sample of what could be seen or felt at an instant (true values); the
+  collectors push one every control tick (100 Hz).
+"""
+
+from __future__ import annotations
+
+from bisect import bisect_right
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+from benchmark.sim.geometry import axis_angle_mat, mat_to_quat
+from benchmark.tasks import Pose, SceneState
+
+
+@dataclass
+class Snapshot:
+    """True state at time ``t``: the task's scene, the tcp pose, fingertip normal forces (5,) and
+    the magnitude of the fingertip shear forces (5,), N, thumb first; the tcp's velocity (m/s)."""
+
+    t: float
+    scene: SceneState
+    tcp_pos: np.ndarray
+    tcp_rot: np.ndarray
+    normal: np.ndarray
+    shear: np.ndarray
+    tcp_vel: np.ndarray | None = None
+
+
+class DelayBuffer:
+    """Samples pushed in time order; ``get(t)`` is the newest one at least ``delay`` old."""
+
+    def __init__(self, delay_s: float, horizon_s: float = 3.0):
+        if delay_s < 0:
+            raise ValueError(f"delay must be >= 0 s, got {delay_s}")
+        self.delay = float(delay_s)
+        self.horizon = max(float(horizon_s), 2 * self.delay + 0.5)
+        self._t: deque[float] = deque()
+        self._v: deque = deque()
+
+    def __len__(self) -> int:
+        return len(self._t)
+
+    def clear(self) -> None:
+        self._t.clear()
+        self._v.clear()
+
+    def push(self, t: float, value) -> None:
+        if self._t and t < self._t[-1]:
+            raise ValueError(f"samples must be pushed in time order ({t} after {self._t[-1]})")
+        self._t.append(float(t))
+        self._v.append(value)
+        cut = t - self.horizon
+        while len(self._t) > 2 and self._t[1] <= cut:
+            self._t.popleft()
+            self._v.popleft()
+
+    def get(self, t: float):
+        """Value at ``t - delay`` (sample and hold); the oldest value when none is old enough."""
+        if not self._t:
+            raise LookupError("delay buffer is empty")
+        i = bisect_right(self._t, t - self.delay + 1e-9) - 1
+        return self._v[max(i, 0)]
+
+    def mean(self, t: float, window: float):
+        """Mean of the (array) samples taken in ``[t - delay - window, t - delay]`` (at least the
+        one :meth:`get` returns): what a sensor integrating over ``window`` reports."""
+        if not self._t:
+            raise LookupError("delay buffer is empty")
+        hi = bisect_right(self._t, t - self.delay + 1e-9) - 1
+        if hi < 0:
+            return self._v[0]
+        lo = bisect_right(self._t, t - self.delay - window + 1e-9)
+        lo = min(max(lo, 0), hi)
+        if lo == hi:
+            return self._v[hi]
+        vals = [self._v[i] for i in range(lo, hi + 1)]
+        if isinstance(vals[0], tuple):
+            return tuple(np.mean([v[k] for v in vals], axis=0) for k in range(len(vals[0])))
+        return np.mean(vals, axis=0)
+
+    def sample_time(self, t: float) -> float:
+        i = bisect_right(self._t, t - self.delay + 1e-9) - 1
+        return self._t[max(i, 0)]
+
+
+class ViewModel:
+    """Maps true positions to seen ones (see the module docstring). ``eye=None``: direct view."""
+
+    def __init__(self, rng: np.random.Generator, pos_sd: float, rot_sd: float, eye=None,
+                 depth_scale: float = 1.0, depth_sd: float = 0.0):
+        self.rng = rng
+        self.pos_sd, self.rot_sd = float(pos_sd), float(rot_sd)
+        self.eye = None if eye is None else np.asarray(eye, dtype=float)
+        self.depth_scale, self.depth_sd = float(depth_scale), float(depth_sd)
+        self._bias: dict[str, tuple[np.ndarray, float]] = {}
+
+    def new_look(self) -> None:
+        """Forget the per-object errors: the next look draws new ones (e.g. on a retry)."""
+        self._bias.clear()
+
+    def _object_bias(self, key: str, p: np.ndarray) -> tuple[np.ndarray, float]:
+        if key not in self._bias:
+            off = self.rng.normal(0.0, self.pos_sd, 3)
+            if self.eye is not None and self.depth_sd > 0:
+                u = p - self.eye
+                u /= max(np.linalg.norm(u), 1e-9)
+                off = off - u * (u @ off) + u * self.rng.normal(0.0, self.depth_sd)
+            self._bias[key] = (off, float(self.rng.normal(0.0, self.rot_sd)))
+        return self._bias[key]
+
+    def point(self, p) -> np.ndarray:
+        """The seen position of a point without object error (e.g. the robot hand)."""
+        p = np.asarray(p, dtype=float)
+        if self.eye is None:
+            return p.copy()
+        return self.eye + self.depth_scale * (p - self.eye)
+
+    def pose(self, key: str, pose: Pose) -> Pose:
+        off, yaw = self._object_bias(key, pose.pos)
+        R = axis_angle_mat((0, 0, 1), yaw) @ pose.mat
+        return Pose(self.point(pose.pos + off), mat_to_quat(R))
+
+    def scene(self, scene: SceneState) -> SceneState:
+        return SceneState({k: self.pose(k, v) for k, v in scene.objects.items()}, dict(scene.values))
+
+
+@dataclass
+class Seen:
+    """What the operator sees at an instant: the scene, the robot hand (tcp) and the fingertip
+    normal forces (5,) N (a touch is visible; its strength only roughly), all as of ``t_state``."""
+
+    scene: SceneState
+    tcp_pos: np.ndarray
+    tcp_rot: np.ndarray
+    normal: np.ndarray
+    t_state: float
+    tcp_speed: float = 0.0
+
+
+class Senses:
+    """The operator's feedback channels. ``push(snapshot)`` every control tick; ``seen(t)``;
+    ``felt(t) -> (normal (5,), shear (5,))`` or None without touch; ``loop_delay``: seconds from a
+    hand motion to seeing its result (what a move-and-wait operator waits). Felt and seen contact
+    forces are averaged over ``integration_s`` (a touch is not perceived from one instant)."""
+
+    haptic: bool = False
+    loop_delay: float = 0.0
+
+    def __init__(self, view: ViewModel, video_delay_s: float = 0.0, felt_delay_s: float | None = None,
+                 loop_delay_s: float = 0.0, integration_s: float = 0.0):
+        self.view = view
+        self.integration = float(integration_s)
+        self._normals = DelayBuffer(video_delay_s)
+        self.video = DelayBuffer(video_delay_s)
+        self.touch = None if felt_delay_s is None else DelayBuffer(felt_delay_s)
+        self.haptic = self.touch is not None
+        self.loop_delay = float(loop_delay_s)
+
+    def push(self, snap: Snapshot) -> None:
+        self.video.push(snap.t, snap)
+        self._normals.push(snap.t, snap.normal)
+        if self.touch is not None:
+            self.touch.push(snap.t, (snap.normal, snap.shear))
+
+    def seen(self, t: float) -> Seen:
+        s: Snapshot = self.video.get(t)
+        v = self.view
+        R = s.tcp_rot
+        speed = 0.0 if s.tcp_vel is None else float(np.linalg.norm(s.tcp_vel)) * v.depth_scale
+        normal = self._normals.mean(t, self.integration) if self.integration > 0 else s.normal
+        return Seen(v.scene(s.scene), v.point(s.tcp_pos), R, normal, s.t, speed)
+
+    def felt(self, t: float):
+        if self.touch is None:
+            return None
+        return self.touch.mean(t, self.integration) if self.integration > 0 else self.touch.get(t)
+
+
+def direct_senses(params, rng: np.random.Generator) -> Senses:
+    """Kinesthetic teacher: direct view (no delay, small pose error) and touch (reflex latency)."""
+    view = ViewModel(rng, 1e-3 * params.direct_pos_error_mm, np.radians(params.direct_rot_error_deg))
+    return Senses(view, 0.0, 1e-3 * params.reflex_latency_ms, 0.0, 1e-3 * params.contact_integration_ms)
+
+
+def video_senses(params, rng: np.random.Generator) -> Senses:
+    """VR operator: the scene through the delayed stereo video from the head camera, no touch; the
+    loop delay is the command path plus the video delay."""
+    eye = (params.head_camera_x, 0.0, params.head_camera_z)
+    view = ViewModel(rng, 1e-3 * params.direct_pos_error_mm, np.radians(params.video_rot_error_deg), eye=eye,
+                     depth_scale=params.hmd_depth_scale, depth_sd=1e-3 * params.stereo_depth_error_mm)
+    return Senses(view, 1e-3 * params.video_delay_ms, None, 1e-3 * (params.video_delay_ms + params.command_delay_ms),
+                  1e-3 * params.contact_integration_ms)
+
+
+__all__ = ["DelayBuffer", "Seen", "Senses", "Snapshot", "ViewModel", "direct_senses", "video_senses"]

@@ -1,0 +1,85 @@
+"""Every collector on every registered task and hand: one short attempt gives a valid episode
+(all keys, one T, the dtypes, complete metadata) that the episode store accepts, and a failed
+(here: capped) attempt is recorded with its reason. Adding a task needs no new test code."""
+
+import numpy as np
+import pytest
+
+from benchmark.dataset import EpisodeStore
+from benchmark.tasks import TASKS
+from collectors import COLLECTORS, make_collection_env, make_collector
+
+from .conftest import H, W
+
+HUMAN = [c for c in ("kinesthetic", "teleop") if c in COLLECTORS]
+CASES = [(c, t, h) for c in HUMAN for t in TASKS.names() for h in TASKS.get(t).hands]
+KEYS = {"front_rgb": np.uint8, "wrist_rgb": np.uint8, "tactile": np.float32, "fingertip_force": np.float32,
+        "ee_pose": np.float32, "hand_qpos": np.float32, "action": np.float32, "qpos": np.float64,
+        "qvel": np.float64, "mocap_pos": np.float64, "mocap_quat": np.float64, "time": np.float64,
+        "phase": np.int16, "operator_mask_front": np.bool_, "operator_mask_wrist": np.bool_}
+META = ("task", "collector", "hand", "seed", "success", "failure_reason", "duration_s", "operator",
+        "model_fingerprint", "collector_info", "version", "extra")
+
+
+def test_builtins_are_registered_and_unknown_names_listed():
+    assert {"kinesthetic", "oracle"} <= set(COLLECTORS.names())
+    with pytest.raises(ValueError, match="valid collectors"):
+        make_collector("no_such_collector")
+    with pytest.raises(ValueError, match="unknown operator parameter"):
+        make_collector("kinesthetic", {"operator.nope": 1})
+    with pytest.raises(ValueError, match="unknown kinesthetic collector parameter"):
+        make_collector("kinesthetic", None, speed=3)
+
+
+def check_episode(ep, env, collector, task, seed):
+    d = ep.data
+    assert set(KEYS) <= set(d), set(KEYS) - set(d)
+    T = d["time"].shape[0]
+    assert T >= 2
+    for k, dt in KEYS.items():
+        assert d[k].shape[0] == T, k
+        assert d[k].dtype == dt, (k, d[k].dtype)
+    hand = env.world.hand
+    assert d["front_rgb"].shape[1:] == (H, W, 3) and d["operator_mask_wrist"].shape[1:] == (H, W)
+    assert d["tactile"].shape[1:] == (5, 120, 3) and d["fingertip_force"].shape[1:] == (5, 3)
+    assert d["action"].shape[1:] == (hand.action_dim,)
+    assert d["qpos"].shape[1:] == (env.world.model.nq,) and d["qvel"].shape[1:] == (env.world.model.nv,)
+    assert d["mocap_pos"].shape[1:] == (env.world.model.nmocap, 3)
+    assert np.all(np.diff(d["time"]) > 0) and np.all(np.isfinite(d["action"]))
+    m = ep.meta
+    for k in META:
+        assert k in m, k
+    assert m["task"] == task and m["collector"] == collector.name and m["hand"] == hand.name and m["seed"] == seed
+    assert isinstance(m["success"], bool)
+    if not m["success"]:
+        assert isinstance(m["failure_reason"], str) and m["failure_reason"]
+    assert m["operator"] == collector.operator.to_dict()
+    assert len(m["model_fingerprint"]) == 64
+    assert m["extra"]["image"] == {"height": H, "width": W}
+    assert m["duration_s"] == pytest.approx(d["time"][-1], abs=1e-6)
+
+
+@pytest.mark.parametrize("name,task,hand", CASES)
+def test_short_attempt_gives_a_valid_episode(name, task, hand, tmp_path):
+    collector = make_collector(name, max_demo_s=0.3)
+    env = make_collection_env(collector, task, hand, H, W)
+    ep = collector.collect(env, task, 3)
+    env.close()
+    check_episode(ep, env, collector, task, 3)
+    assert not ep.meta["success"] and ep.meta["failure_reason"] == "capped"
+    store = EpisodeStore.create(tmp_path / "s")
+    store.append(ep)
+    back = EpisodeStore.open(tmp_path / "s").get_episode(0)
+    assert back.meta["failure_reason"] == "capped"
+    assert np.array_equal(back.data["front_rgb"], ep.data["front_rgb"])
+
+
+def test_oracle_collector_records_a_full_episode():
+    collector = make_collector("oracle")
+    env = make_collection_env(collector, "free_object", "xhand", H, W)
+    ep = collector.collect(env, "free_object", 0)
+    check_episode(ep, env, collector, "free_object", 0)
+    assert ep.meta["success"]
+    assert not ep.data["operator_mask_front"].any()
+    # recorded action = commanded action: the hand part is the actuator target, not the measurement
+    assert ep.data["action"].shape[1] == env.world.hand.action_dim

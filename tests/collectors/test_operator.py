@@ -1,0 +1,170 @@
+"""The simulated operator's parts, without the simulator: parameters, Fitts' law, minimum jerk,
+endpoint noise, delays, perception and the two grip strategies."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from collectors.operator import (
+    ClosedLoopGrip,
+    DelayBuffer,
+    MotorSystem,
+    OpenLoopGrip,
+    OperatorParams,
+    ReachProfile,
+    ViewModel,
+    fitts_time,
+    min_jerk,
+)
+from collectors.operator.motor import effective_width, min_jerk_velocity
+
+
+def test_every_parameter_has_unit_and_source():
+    for f in dataclasses.fields(OperatorParams):
+        assert f.metadata.get("unit"), f.name
+        assert len(f.metadata.get("source", "")) > 10, f.name
+
+
+def test_overrides_convert_types_and_refuse_unknown_names():
+    p = OperatorParams.from_overrides({"operator.video_delay_ms": "0", "max_retries": "2", "move_and_wait": "off"})
+    assert p.video_delay_ms == 0.0 and isinstance(p.video_delay_ms, float)
+    assert p.max_retries == 2 and isinstance(p.max_retries, int)
+    assert p.move_and_wait is False
+    assert OperatorParams().video_delay_ms == 120.0          # defaults untouched
+    with pytest.raises(ValueError, match="operator.video_delay_ms") as e:
+        OperatorParams.from_overrides({"operator.video_dealy_ms": "0"})
+    assert "valid" in str(e.value)
+    with pytest.raises(ValueError, match="needs a float"):
+        OperatorParams.from_overrides({"operator.video_delay_ms": "fast"})
+    with pytest.raises(ValueError, match="needs a int"):
+        OperatorParams.from_overrides({"operator.max_retries": "1.5"})
+
+
+def test_fitts_time_grows_with_distance_and_precision():
+    assert fitts_time(0.2, 0.02) > fitts_time(0.1, 0.02) > fitts_time(0.05, 0.02)
+    assert fitts_time(0.1, 0.005) > fitts_time(0.1, 0.02)
+    # Shannon form, MacKenzie's constants: 1 bit costs b
+    assert fitts_time(0.02, 0.02) == pytest.approx(1e-3 * (12.8 + 94.7))
+    assert effective_width(0.1, fitts_time(0.1, 0.02), 12.8, 94.7) == pytest.approx(0.02)
+
+
+def test_min_jerk_endpoints_and_symmetry():
+    t = np.linspace(0, 1, 101)
+    s = min_jerk(t)
+    assert s[0] == 0 and s[-1] == pytest.approx(1.0)
+    assert min_jerk_velocity(0.0) == 0 and min_jerk_velocity(1.0) == pytest.approx(0.0)
+    assert np.allclose(s + s[::-1], 1.0)                    # point symmetric about the midpoint
+    assert np.argmax(min_jerk_velocity(t)) == 50            # peak speed at half time
+    r = ReachProfile(0.75, 0.1)
+    g = np.linspace(0, 1, 1001)
+    p = r(g)
+    assert p[0] == 0 and p[-1] == pytest.approx(1.0) and np.all(np.diff(p) >= -1e-12)
+    assert r(0.75) == pytest.approx(0.9)                    # slow final phase covers the last 10%
+    v = r.velocity(g)
+    assert v[-1] == pytest.approx(0.0, abs=1e-9) and v[g >= 0.75].max() < 0.4 * v.max()
+
+
+def test_endpoint_noise_is_signal_dependent_and_consistent_with_fitts():
+    p = OperatorParams()
+    m = MotorSystem(p, np.random.default_rng(0))
+    eye = np.eye(3)
+    ends = np.array([m.plan(0, np.zeros(3), eye, [0.1, 0, 0], eye, 0.02, 0.1).p1 for _ in range(2000)])
+    sd = ends.std(0).mean()
+    assert sd == pytest.approx(p.endpoint_sd_per_width * 0.02, rel=0.15)   # W_e = 4.133 sd at the Fitts time
+    # same duration, larger amplitude: more noise
+    T = 0.4
+    assert effective_width(0.3, T, p.fitts_a_ms, p.fitts_b_ms_per_bit) > effective_width(
+        0.1, T, p.fitts_a_ms, p.fitts_b_ms_per_bit)
+    # the peak speed limit lengthens long moves
+    sub = m.plan(0, np.zeros(3), eye, [0.5, 0, 0], eye, 0.05, 0.1)
+    assert sub.duration >= m.profile.peak_velocity * 0.5 / p.peak_hand_speed - 1e-9
+
+
+def test_delay_buffer_returns_the_state_from_delay_ago():
+    buf = DelayBuffer(0.12)
+    for k in range(100):
+        buf.push(0.01 * k, k)
+    assert buf.get(0.5) == 38                    # pushed at 0.38 s
+    assert buf.get(0.99) == 87
+    assert buf.get(0.05) == 0                    # not that old yet: the oldest sample
+    z = DelayBuffer(0.0)
+    z.push(0.0, "a")
+    z.push(0.01, "b")
+    assert z.get(0.01) == "b"
+    with pytest.raises(ValueError):
+        z.push(0.0, "c")
+
+
+def test_video_view_compresses_distances_about_the_camera():
+    rng = np.random.default_rng(0)
+    eye = np.array([0.0, 0.0, 0.8])
+    v = ViewModel(rng, 0.0, 0.0, eye=eye, depth_scale=0.8)
+    a, b = np.array([0.5, 0.0, 0.1]), np.array([0.6, 0.1, 0.1])
+    seen = v.point(b) - v.point(a)
+    assert np.allclose(seen, 0.8 * (b - a))                  # a reach planned from it falls short
+    d = ViewModel(rng, 0.0, 0.0)
+    assert np.allclose(d.point(b) - d.point(a), b - a)
+
+
+class _Spring:
+    """A finger pressing on a rigid object at closure c0 with stiffness k (N per unit closure)."""
+
+    def __init__(self, c0=0.5, k=15.0):
+        self.c0, self.k = c0, k
+
+    def force(self, c):
+        return np.maximum(np.asarray(c) - self.c0, 0.0) * self.k
+
+
+def _closed_loop(p):
+    grip = ClosedLoopGrip(p)
+    obj = _Spring()
+    delay = DelayBuffer(1e-3 * p.reflex_latency_ms)
+    target, force = np.array([1, 1, 0, 0, 0.0]), np.array([3.0, 1.5, 0, 0, 0])
+    c = np.zeros(5)
+    peak = np.zeros(5)
+    for k in range(300):
+        t = 0.01 * k
+        delay.push(t, obj.force(c))
+        c = grip.step(t, 0.01, target, force, delay.get(t), np.zeros(5))
+        peak = np.maximum(peak, obj.force(c))
+    assert np.all(grip.settled())
+    return obj.force(c), peak, force
+
+
+def test_closed_loop_grip_reaches_the_felt_target_and_the_reflex_delay_costs_overshoot():
+    p = OperatorParams()
+    f, peak, target = _closed_loop(p)
+    assert f[:2] == pytest.approx(target[:2], rel=p.force_jnd)
+    assert np.all(f[2:] == 0)
+    f0, peak0, _ = _closed_loop(dataclasses.replace(p, reflex_latency_ms=0.0, contact_integration_ms=0.0))
+    assert f0[:2] == pytest.approx(target[:2], rel=p.force_jnd)
+    assert np.all(peak[:2] > peak0[:2])          # felt late: the finger runs on into the object
+    assert np.all(peak[:2] < 3.0 * target[:2])
+
+
+def test_open_loop_grip_squeezes_more_the_later_contact_is_seen():
+    p = OperatorParams()
+
+    def final_closure(video_delay):
+        grip = OpenLoopGrip(p, tip_travel=np.full(5, 0.06), loop_delay=video_delay + 0.074, c_max=3.0)
+        obj = _Spring(c0=0.3, k=15.0)
+        seen = DelayBuffer(video_delay)
+        c = np.zeros(5)
+        for k in range(400):
+            t = 0.01 * k
+            seen.push(t, obj.force(c))
+            c = grip.step(t, 0.01, np.array([2, 2, 0, 0, 0.0]), np.array([3.0, 1.5, 0, 0, 0]), seen.get(t))
+        assert np.all(grip.settled())
+        return c
+
+    fast, slow = final_closure(0.0), final_closure(0.25)
+    assert np.all(fast[:2] > 0.3)                          # squeezed past the contact
+    assert np.all(fast[:2] < 2.0)                          # ... but stopped before the planned closure
+    assert np.all(slow[:2] > fast[:2] + 0.1)               # kept closing while the video lagged
+    # the deliberate over-squeeze follows the open-loop grip factor
+    g = OpenLoopGrip(p, tip_travel=np.full(5, 0.06), loop_delay=0.2)
+    more = OpenLoopGrip(dataclasses.replace(p, open_loop_grip_factor=4.6), tip_travel=np.full(5, 0.06),
+                        loop_delay=0.2)
+    assert more.overgrip_closure([3.0] * 5)[0] == pytest.approx(2 * g.overgrip_closure([3.0] * 5)[0])
