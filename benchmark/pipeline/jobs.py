@@ -6,14 +6,24 @@ with old outputs. Each job writes into ``<run>/jobs/<kind>/<key>.work/`` and, wh
 returns, the folder is renamed to ``<key>/`` with ``result.json`` inside — a rename is atomic, so
 an interrupted job leaves at most a ``.work`` folder, which a rerun reuses (training resumes from
 its last checkpoint there) or clears.
+
+Stage functions are registered with :func:`stage`; the registry also remembers the module (name and
+file) each stage was defined in, and executors pass that along with every job, so a worker process
+(a fresh local process or a Ray worker on another node) imports the defining module before running
+a job of a kind it does not know yet. Stages defined outside the package therefore need nothing
+more than living in an importable module or a ``.py`` file reachable at the same path on the
+workers; the package's own stages (:mod:`benchmark.pipeline.stages`) are imported by default.
 """
 
 from __future__ import annotations
 
 import hashlib
+import importlib
+import importlib.util
 import json
 import os
 import shutil
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -23,6 +33,8 @@ from typing import Any
 PIPELINE_VERSION = "1"
 
 STAGES: dict[str, Callable[..., dict]] = {}
+#: job kind -> (module name, module file) where its stage function was registered
+STAGE_SOURCES: dict[str, tuple[str, str | None]] = {}
 
 
 def stage(kind: str):
@@ -30,8 +42,50 @@ def stage(kind: str):
     ``inputs`` maps each dependency's job id to its output folder and result dict."""
     def add(fn):
         STAGES[kind] = fn
+        mod = sys.modules.get(fn.__module__)
+        spec = getattr(mod, "__spec__", None)   # ``python -m pkg.mod`` runs pkg.mod as __main__
+        name = spec.name if fn.__module__ in ("__main__", "__mp_main__") and spec and spec.name else fn.__module__
+        STAGE_SOURCES[kind] = (name, getattr(mod, "__file__", None))
         return fn
     return add
+
+
+def stage_source(kind: str) -> tuple[str, str | None] | None:
+    """Where the stage of ``kind`` was registered in this process, for workers to import (or None)."""
+    return STAGE_SOURCES.get(kind)
+
+
+def _import_source(name: str, file: str | None) -> None:
+    if name not in ("__main__", "__mp_main__"):
+        try:
+            importlib.import_module(name)
+            return
+        except ModuleNotFoundError as exc:   # the module itself is not importable here (not what it imports)
+            if not file or not (exc.name and (name == exc.name or name.startswith(exc.name + "."))):
+                raise
+    if not file:
+        return
+    # not importable by name here (a script, a test helper): load the file itself, under a name of
+    # its own so that a script's ``if __name__ == "__main__"`` block does not run
+    modname = name if name not in ("__main__", "__mp_main__") else "_kinedex_stages_main"
+    spec = importlib.util.spec_from_file_location(modname, file)
+    if spec is None or spec.loader is None:
+        raise ImportError(f"cannot load stage module {name!r} from {file}")
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[modname] = mod
+    spec.loader.exec_module(mod)
+
+
+def load_stage(kind: str, source: tuple[str, str | None] | None = None) -> Callable[..., dict]:
+    """The stage function of ``kind``, importing ``source`` (see :func:`stage_source`) or the
+    package's stages when this process does not know it yet."""
+    if kind not in STAGES and source:
+        _import_source(*source)
+    if kind not in STAGES:
+        from . import stages  # noqa: F401  (registers the stage functions in worker processes)
+    if kind not in STAGES:
+        raise KeyError(f"no stage registered for job kind {kind!r}; known kinds: {', '.join(sorted(STAGES))}")
+    return STAGES[kind]
 
 
 def _canonical(obj: Any) -> Any:
@@ -133,15 +187,15 @@ def _json_default(o):
     raise TypeError(f"not JSON serialisable: {type(o).__name__}")
 
 
-def run_job(run_dir: str, job: Job, inputs: dict[str, dict]) -> dict:
-    """Execute one job in this process (used by every executor). Returns its result dict."""
+def run_job(run_dir: str, job: Job, inputs: dict[str, dict], source: tuple[str, str | None] | None = None) -> dict:
+    """Execute one job in this process (used by every executor). Returns its result dict.
+    ``source`` names the module defining the job's stage (see :func:`stage_source`)."""
     store = JobStore(run_dir)
     if store.is_done(job):
         return store.result(job)["result"]
+    fn = load_stage(job.kind, source)
     work = store.work_dir(job)
     work.mkdir(parents=True, exist_ok=True)
-    if job.kind not in STAGES:
-        from . import stages  # noqa: F401  (registers the stage functions in worker processes)
-    result = STAGES[job.kind](job.params, inputs, work)
+    result = fn(job.params, inputs, work)
     store.commit(job, result)
     return result
