@@ -20,8 +20,9 @@ import benchmark.env as E
 from collectors.oracle import run_oracle
 
 SEEDS = range(20)
+#: cap twisting is meant for both hands; nut and peg for the xhand, the inspire runs are reported too
 CASES = [("cap_twisting", "xhand"), ("cap_twisting", "inspire"), ("nut_tightening", "xhand"),
-         ("peg_insertion", "xhand")]
+         ("nut_tightening", "inspire"), ("peg_insertion", "xhand"), ("peg_insertion", "inspire")]
 
 
 @pytest.mark.slow
