@@ -3,19 +3,24 @@
 Mechanism. The bottle is a free body (200 g, KineDex task appendix) with a square body, standing
 in a square socket fixed to the table (a bottle holder / jig, 1.5 mm clearance): the socket's walls
 take the reaction torque of the thread (a free bottle's table friction, about mu m g r = 0.03 N m,
-could not) but do not hold the bottle down: pulled up it comes out and falls (``bottle_dropped``),
-pushed hard it tips over. The cap is a child of the bottle on a vertical hinge and slide tied
-as a right-hand screw (``_screw.add_screw``: counter-clockwise seen from above raises it by the
-lead per turn) with the sim cap's thread friction torque as hinge ``frictionloss`` (0.3 N m,
-OPERATOR_MODEL.md). At the top of the thread (``thread_turns`` of unscrewing) the thread lets go
-(``data.eq_active`` = 0) and the cap is free to be lifted along the bottle's axis.
+could not) but do not hold the bottle down: pulled up (by the cap, while the thread still holds
+it) it comes out and falls (``bottle_dropped``); a side push jams it in the socket at a small
+tilt. The cap is a child of the bottle on a vertical hinge and slide tied as a right-hand screw
+(``_screw.add_screw``: counter-clockwise seen from above raises it by the lead per turn) with the
+sim cap's thread friction torque as hinge ``frictionloss`` (0.3 N m, OPERATOR_MODEL.md); closed,
+it sits on a hinge limit (it cannot be tightened further). At the top of the thread
+(``thread_turns`` of unscrewing) the thread lets go (``data.eq_active`` = 0) and the cap is free
+to be lifted along the bottle's axis.
 
 The torque reaches the cap only through the finger pads' friction: thumb against index and
 middle on a 38 mm cap, so the grip force sets the torque that can be transmitted
-(mu * sum(N) * r, about 0.38 N m at 10 + 5 + 5 N).
+(mu * sum(N) * r, about 0.38 N m at 10 + 5 + 5 N). The skill unscrews in regrasp cycles (grasp,
+squeeze, turn the wrist from -40 to +40 deg about the cap's axis, open, turn back) until the
+perceived thread is off, then lifts.
 
 Success: the thread is off and the cap's lower rim is ``lift_height`` above the bottle mouth.
 Failures: ``bottle_dropped`` (tilted past ``tip_deg`` or out of its holder), ``timeout``.
+Randomisation: holder (and bottle) position +-3 cm in x and y around (0.53, 0), yaw +-30 deg.
 """
 
 from __future__ import annotations
@@ -160,8 +165,11 @@ class CapTwisting(Task):
         grip = np.array([10.0, 5.0, 5.0, 0.0, 0.0])
         release = np.array([0.3, 0.45, 0.45, 0.0, 0.0])
 
+        end = 2 * np.pi * scene.values["thread_turns"]
+
         def off(s: SceneState) -> bool:
-            return s.values["cap_free"] > 0.5
+            """The cap has been turned through the thread's turns (seen: it rose and came loose)."""
+            return s.values["cap_angle"] >= end or s.values["cap_free"] > 0.5
 
         g_pos, g_rot = pinch_pose(cap, yaw_from, geo)
         e_pos, e_rot = pinch_pose(cap, yaw_to, geo)

@@ -19,6 +19,8 @@ the seat with at least ``seat_torque`` (hinge limit torque), all three for ``sea
 Turning alone brings the nut down but does not press it (the coupling cannot turn torque into
 clamp); pressing alone does not move it (the loaded thread is self-locking). Failures:
 ``nut_dropped`` (unscrewed past the end of the stud: it comes off), ``timeout``.
+Randomisation: post position +-3 cm in x and y around (0.53, 0), the nut's flats at any angle,
+start 1.25-1.75 turns above the seat.
 """
 
 from __future__ import annotations

@@ -6,10 +6,14 @@ on the radius, OPERATOR_MODEL.md; ManiSkill's PegInsertionSide uses 3 mm), so a 
 when it is brought over the hole within the clearance and upright; the holes go down to the
 table (``hole_depth`` deep). The pegs are carried in a pinch, held by friction only: the grip
 force sets how much load the pads can hold before the peg slips out (weight, the jerk of the
-transport, the scrape of the peg on the hole's rim).
+transport, the scrape of the peg on the hole's rim). The skill, per peg: pinch it high, lift,
+carry, servo its lower end over the hole and upright (``PegServo``), push it 15 mm in, open the
+fingers (the thumb stays closed until the hand is up) and let it drop home.
 
 Success: every hole holds a peg, upright, whose lower end is at least ``insert_frac`` of the
 hole depth below the board's top. Failures: ``peg_dropped`` (a peg fell off the table), ``timeout``.
+Randomisation: board centre x 0.60-0.64, y +-3 cm, yaw +-15 deg; tray centre x 0.44-0.48,
+y +-3 cm, yaw +-10 deg; each peg +-6 mm on its tray slot, any yaw.
 """
 
 from __future__ import annotations
