@@ -19,6 +19,21 @@ def env():
     e.close()
 
 
+def _times_out(task: str) -> str:
+    """Status after an episode of 0.5 s in which the robot only holds still."""
+    e = E.make(task, hand="xhand", render=False, task_params={"max_duration_s": 0.5})
+    e.reset(seed=0)
+    w = e.world
+    hold = np.concatenate([w.ee_pose(), w.hand.open_ctrl, np.zeros(5)])
+    info = {"status": "running"}
+    for _ in range(10):
+        _, _, terminated, truncated, info = e.step(hold)
+        if terminated or truncated:
+            break
+    e.close()
+    return info["status"]
+
+
 def _drive(env, body: str, wrench, seconds: float) -> str:
     w = env.world
     w.data.xfrc_applied[w.model.body(body).id] = wrench
@@ -95,9 +110,8 @@ def test_holder_keeps_the_bottle_upright_and_a_fallen_bottle_fails(env):
     assert _drive(env, "bottle", np.zeros(6), 0.3) == "bottle_dropped"
 
 
-def test_timeout_reason(env):
-    env.reset(seed=0)
-    assert env.task.timeout_reason(env.world.model, env.world.data) == "timeout"
+def test_running_out_of_time_is_timeout():
+    assert _times_out("cap_twisting") == "timeout"
 
 
 def test_perceived_scene_exposes_the_cap(env):

@@ -18,6 +18,21 @@ def env():
     e.close()
 
 
+def _times_out(task: str) -> str:
+    """Status after an episode of 0.5 s in which the robot only holds still."""
+    e = E.make(task, hand="xhand", render=False, task_params={"max_duration_s": 0.5})
+    e.reset(seed=0)
+    w = e.world
+    hold = np.concatenate([w.ee_pose(), w.hand.open_ctrl, np.zeros(5)])
+    info = {"status": "running"}
+    for _ in range(10):
+        _, _, terminated, truncated, info = e.step(hold)
+        if terminated or truncated:
+            break
+    e.close()
+    return info["status"]
+
+
 def _drive(env, wrench, seconds: float) -> str:
     w = env.world
     w.data.xfrc_applied[w.model.body("nut").id] = wrench
@@ -84,13 +99,16 @@ def test_nut_unscrewed_off_the_bolt_is_dropped(env):
     assert t.dropped and d.eq_active[t.screw.eq] == 0
 
 
-def test_timeout_reason_and_perceived_turns(env):
+def test_perceived_turns(env):
     env.reset(seed=2)
     t = env.task
     s = t.perceive(env.world.model, env.world.data)
     lo, hi = t.params.start_turns
     assert lo <= s.values["nut_turns_left"] <= hi
-    assert t.timeout_reason(env.world.model, env.world.data) == "timeout"
+
+
+def test_running_out_of_time_is_timeout():
+    assert _times_out("nut_tightening") == "timeout"
 
 
 def test_oracle_tightens_the_nut(env):

@@ -22,6 +22,21 @@ def env():
     e.close()
 
 
+def _times_out(task: str) -> str:
+    """Status after an episode of 0.5 s in which the robot only holds still."""
+    e = E.make(task, hand="xhand", render=False, task_params={"max_duration_s": 0.5})
+    e.reset(seed=0)
+    w = e.world
+    hold = np.concatenate([w.ee_pose(), w.hand.open_ctrl, np.zeros(5)])
+    info = {"status": "running"}
+    for _ in range(10):
+        _, _, terminated, truncated, info = e.step(hold)
+        if terminated or truncated:
+            break
+    e.close()
+    return info["status"]
+
+
 def _settle(env, seconds: float) -> str:
     status = "running"
     for _ in range(int(round(seconds * 10))):
@@ -84,9 +99,8 @@ def test_peg_off_the_table_is_dropped(env):
     assert _settle(env, 1.0) == "peg_dropped"
 
 
-def test_timeout_reason(env):
-    env.reset(seed=0)
-    assert env.task.timeout_reason(env.world.model, env.world.data) == "timeout"
+def test_running_out_of_time_is_timeout():
+    assert _times_out("peg_insertion") == "timeout"
 
 
 def test_oracle_inserts_all_pegs(env):
