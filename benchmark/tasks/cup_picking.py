@@ -39,6 +39,9 @@ from ._pick_place import (
 from .base import Pose, SceneState, Skill, Status, Task, TaskParams, register_task
 from .common import GEOM, add_geom, add_marker, add_object, set_free_pose, top_grasp
 
+#: the index pad meets the cup wall at least this far below the rim (m, skill geometry)
+RIM_CLEAR = 0.009
+
 
 @dataclass
 class CupPickingParams(TaskParams):
@@ -188,16 +191,21 @@ class CupPicking(Task):
         v = scene.values
         base = scene.objects["cup"].pos
         goal = scene.objects["zone"].pos
-        # Pinch thumb against index across the cup at 5.5 cm: high enough for the opened thumb
-        # (hanging ~5 cm below the grasp centre) to clear the table and for the index pad to meet
-        # the wall ~1 cm below the rim (lower, the finger's middle link would rest on the rim).
-        # The hand comes down 3 cm behind the cup and slides in level, so that the opened thumb
-        # passes behind the rim.
+        # Pinch thumb against index across the cup, the grasp centre 5.5 cm up (the opened thumb
+        # hangs ~5 cm below it: it clears the table) and 1.2 cm behind the axis. The hand comes
+        # down 3 cm behind the cup and slides in level, so that the opened thumb passes behind
+        # the rim. The hand is pitched (fingers down) just enough for the index pad to meet the
+        # wall at least ``RIM_CLEAR`` below the rim, found from the hand's own kinematics: higher,
+        # the pad would press on the rim's edge and push the cup out of the pinch; more pitch
+        # than needed lays the finger's distal link onto the rim.
         grasp = base + np.array([-0.012, 0.0, 0.055])
-        pitch = 0.0
-        rot = top_grasp(0.0, pitch)
         sdf = cone_sdf(base, base[2], v["cup_bottom_radius"], base[2] + v["cup_height"], v["cup_top_radius"])
-        contact = self.reach.contact_closure(grasp, rot, sdf)
+        rim = base[2] + v["cup_height"]
+        for pitch in np.arange(0.0, 0.301, 0.025):
+            rot = top_grasp(0.0, pitch)
+            contact = self.reach.contact_closure(grasp, rot, sdf)
+            if self.reach.pad_point(1, contact[1], grasp, rot)[2] <= rim - RIM_CLEAR:
+                break
         # Grip force from the physics: weight 0.010 kg * 9.81 = 0.098 N held by friction on two
         # opposed pads (mu = 1.0) needs only 0.05 N per side; a safety factor of 3 gives 0.15 N.
         # The grip is set instead by sensing: the operator must keep feeling the contact (the
@@ -209,5 +217,5 @@ class CupPicking(Task):
         close = np.array([1.0, 1.0, 0.0, 0.0, 0.0])
         return pick_place_skill(PickPlacePlan(
             obj="cup", obj_pos=base, grasp=grasp, yaw=0.0, pitch=pitch, place=goal, close=close, force=force,
-            contact=contact, close_margin=0.06, approach_back=0.03, lift=0.06, carry_clear=0.05, place_clear=0.01,
-            place_press=0.003, retreat=0.08))
+            contact=contact, close_margin=0.06, close_step=0.0125, approach_back=0.03, lift=0.06, carry_clear=0.05,
+            place_clear=0.01, place_press=0.003, retreat=0.08))
