@@ -59,6 +59,7 @@ class ChargerPluggingParams(TaskParams):
     prong_spacing: float = 0.0127        # m, blade centre distance (NEMA 1-15)
     slot_clearance: float = 0.0006       # m, slot clearance per side around a blade (estimate, 0.4-1)
     entry_depth: float = 0.003           # m, depth of the contact springs below the face (estimate)
+    lead_in: float = 0.0012              # m, 45 deg bevelled rim around each slot (estimate, 1-1.5)
     face_height: float = 0.035           # m, socket face above the table (power strip, estimate)
     dock_height: float = 0.04            # m, charger dock top above the table (estimate)
     housing_friction: float = 0.8        # ABS housing vs skin (estimate, 0.5-1)
@@ -105,6 +106,18 @@ class ChargerPlugging(Task):
                  pos=(0, 0, (fh - depth) / 2))
         plate_with_holes(strip, "socket_plate", 0.03, 0.06, fh - depth, fh, [(0, -s2, sx, sy), (0, s2, sx, sy)], white,
                          solref=list(HARD))
+        # lead-in: a bevelled rim around each slot (45 deg, ``lead_in`` high and wide), boxes
+        # turned 45 deg about the edge whose inner faces funnel a prong tip into the slot
+        c = p.lead_in
+        h = c / np.sqrt(2)
+        about_x = [np.cos(np.pi / 8), np.sin(np.pi / 8), 0, 0]
+        about_y = [np.cos(np.pi / 8), 0, np.sin(np.pi / 8), 0]
+        for i, y in enumerate((-s2, s2)):
+            for k, sgn in enumerate((-1, 1)):
+                add_geom(strip, f"socket_rim{i}_y{k}", GEOM.mjGEOM_BOX, (sx + c, h, h), white,
+                         pos=(0, y + sgn * (sy + c), fh), quat=about_x, solref=list(HARD))
+                add_geom(strip, f"socket_rim{i}_x{k}", GEOM.mjGEOM_BOX, (h, sy + c, h), white,
+                         pos=(sgn * (sx + c), y, fh), quat=about_y, solref=list(HARD))
         self.block_height = 0.006
         travel = depth - p.entry_depth - self.block_height - 0.001
         self.block_joints = []
@@ -188,7 +201,7 @@ class ChargerPlugging(Task):
         return SceneState(
             {"charger": self.body_pose(model, data, "charger"), "socket": self.body_pose(model, data, "socket"),
              "dock": self.body_pose(model, data, "charger_dock"), "hand": tcp_pose(model, data)},
-            {"prong_depth": float(d.min()), "prong_length": self.params.prong_length,
+            {"prong_depth": float(d.min()), "prong_length": self.params.prong_length, "lead_in": self.params.lead_in,
              "face_height": self.params.face_height, "housing_height": 2 * self.params.housing_half[2]})
 
     # -------------------------------------------------------------- plan
@@ -205,35 +218,69 @@ class ChargerPlugging(Task):
         grasp = ch.pos + ch.mat[:, 2] * (H - 0.015) - PINCH_AHEAD * heading + [0, 0, PINCH_BELOW]
         close = np.array([1.0, 1.0, 1.0, 0.0, 0.0])
         hold = np.array([8.0, 4.0, 4.0, 0.0, 0.0])
+        push = np.array([14.0, 7.0, 7.0, 0.0, 0.0])      # squeeze harder to push it in
 
         trim = np.zeros(3)       # learnt horizontal offset between commanded and reached tcp
+        press = {"felt": 0.0, "sink": 0.0}     # felt grip (N) while seating, how far to press (m)
 
-        def plug_goal(height: float, learn: bool = True):
+        def plug_goal(height: float, learn: bool = True, spiral: bool = False, leash: float = 0.004):
             """tcp pose that puts the prong tips ``height`` above (negative: below) the face,
-            aligned with the slots, from the perceived grasp. The arm's impedance servo settles a
-            millimetre or so short of a target under the hand's load; the operator corrects by
-            what they see: the horizontal residual is integrated into ``trim``."""
+            aligned with the slots, from the perceived grasp (charger and hand as seen now). The
+            arm's impedance servo settles a millimetre or so short of a target under the hand's
+            load; the operator corrects by what they see: the horizontal residual is integrated
+            into ``trim`` (at most ``leash`` away from where the phase started). ``spiral``: feel for
+            the slots as people do with a plug, circling
+            outwards around the aligned pose (0.7 mm per turn, a turn a second, up to 4 mm) while
+            pressing lightly on the face, regulated by the felt grip."""
+            calls = [0]
+            start = {}
+
             def f(s: SceneState):
                 so, c, h = s.objects["socket"], s.objects["charger"], s.objects["hand"]
                 R_goal = nearest_symmetric(so.mat, c.mat, 2)
-                p_goal = so.pos + so.mat[:, 2] * (fh + L + height)
-                pos, R = tcp_for_object(h, c, p_goal, R_goal)
+                local = np.array([0.0, 0.0, fh + L + height])
+                if spiral:
+                    k = calls[0]
+                    calls[0] += 1
+                    r = min(0.004, 0.00008 * k)
+                    # press by feel: sink while the fingers feel little more than the grip, back
+                    # off when the charger is pushed hard into them (it is stuck on the face)
+                    extra = press["felt"] - press.get("base", press["felt"])
+                    press["sink"] = float(np.clip(press["sink"] + (0.00005 if extra < 6.0 else 0.0)
+                                                  - (0.0001 if extra > 12.0 else 0.0), 0.0, 0.003))
+                    local += [r * np.cos(0.7 * k), r * np.sin(0.7 * k), -press["sink"]]
+                pos, R = tcp_for_object(h, c, so.pos + so.mat @ local, R_goal)
                 if learn:
+                    t0 = start.setdefault("trim", trim.copy())
                     e = pos - h.pos
                     if np.hypot(e[0], e[1]) < 0.004:     # near the goal: fine correction only
-                        trim[:2] = np.clip(trim[:2] + 0.3 * e[:2], -0.004, 0.004)
+                        trim[:2] = np.clip(trim[:2] + 0.3 * e[:2], np.maximum(t0[:2] - leash, -0.004),
+                                           np.minimum(t0[:2] + leash, 0.004))
                 return pos + trim, R
             return f
 
-        def inserted(pc: Percept) -> bool:
-            return pc.scene.values["prong_depth"] >= L - 0.001
+        def inserted(pc: Percept) -> bool:      # the housing sits on the slots' rims
+            return pc.scene.values["prong_depth"] >= L - v["lead_in"] - 0.001
+
+        def seated(pc: Percept) -> bool:
+            # (called every step of the phase: also what the fingers feel, for the next target)
+            press["felt"] = float(np.sum(pc.fingertip_force[:3]))
+            # both prong tips inside their slots (they drop into the entry above the springs), or
+            # time to push anyway
+            return pc.scene.values["prong_depth"] >= 0.0015 or pc.phase_time > 10.0
+
+        def carried(pc: Percept) -> bool:
+            press["base"] = float(np.sum(pc.fingertip_force[:3]))      # the grip felt in free air
+            return True
 
         def aligned(pc: Percept) -> bool:
             so, c = pc.scene.objects["socket"], pc.scene.objects["charger"]
             tip_mid = c.pos - c.mat[:, 2] * L
             err = (tip_mid - so.pos) @ so.mat
             dyaw = wrap_pi(yaw_of(so.mat.T @ c.mat), np.pi)
-            return bool(np.hypot(err[0], err[1]) < 0.0006 and abs(dyaw) < np.radians(1.5))
+            # good enough, or as good as it gets: after a few seconds an operator pushes anyway
+            # (the slot walls either guide the prongs in or stop them at the face)
+            return bool(np.hypot(err[0], err[1]) < 0.0006 and abs(dyaw) < np.radians(1.5)) or pc.phase_time > 4.0
 
         return Skill([
             Phase("approach", grasp + [0, 0, 0.08], rot, tol=0.01),
@@ -242,10 +289,12 @@ class ChargerPlugging(Task):
             Phase("lift", grasp + [0, 0, 0.06], rot, closure=close, grip_force=hold, speed=0.08, tol=0.01,
                   hold_s=0.2),
             Phase("carry", grasp, rot, closure=close, grip_force=hold, speed=0.15, tol=0.006,
-                  update=plug_goal(0.03, learn=False)),
+                  update=plug_goal(0.03, learn=False), done=carried),
             Phase("align", grasp, rot, closure=close, grip_force=hold, speed=0.04, tol=0.0015, hold_s=0.3,
                   timeout_s=6.0, update=plug_goal(0.002), done=aligned),
-            Phase("insert", grasp, rot, closure=close, grip_force=hold, speed=0.01, tol=0.002, hold_s=0.3,
+            Phase("seat", grasp, rot, closure=close, grip_force=hold, speed=0.02, tol=0.01,
+                  update=plug_goal(-0.0015, learn=False, spiral=True), done=seated),
+            Phase("insert", grasp, rot, closure=close, grip_force=push, speed=0.01, tol=0.002, hold_s=0.3,
                   timeout_s=8.0, update=plug_goal(-L - 0.004), done=inserted),
         ])
 
