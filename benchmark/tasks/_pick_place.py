@@ -41,25 +41,15 @@ class HandReach:
     closures: np.ndarray      # (n,)
     pos: np.ndarray           # (5, n, 3)
     normal: np.ndarray        # (5, n, 3)
-    joint: np.ndarray         # (5, n, 3) the joint at the root of each finger's distal link
+
+    def world(self, tcp_pos, tcp_rot) -> tuple[np.ndarray, np.ndarray]:
+        """Pad centres and normals in the world for a tcp pose: (5, n, 3) each."""
+        return np.asarray(tcp_pos) + self.pos @ np.asarray(tcp_rot).T, self.normal @ np.asarray(tcp_rot).T
 
     def pad_point(self, f: int, closure: float, tcp_pos, tcp_rot) -> np.ndarray:
         """Finger ``f``'s pad centre (world) at a closure (interpolated)."""
         p = np.array([np.interp(closure, self.closures, self.pos[f, :, k]) for k in range(3)])
         return np.asarray(tcp_pos) + np.asarray(tcp_rot) @ p
-
-    def link_points(self, f: int, i: int, tcp_pos, tcp_rot, n: int = 8) -> np.ndarray:
-        """Points (n, 3, world) on the palmar face of finger ``f``'s distal link at closure
-        index ``i``, from its pad centre back to the distal joint (shifted onto the face)."""
-        p = self.pos[f, i]
-        j = self.joint[f, i]
-        j = j + ((p - j) @ self.normal[f, i]) * self.normal[f, i]    # from the link's axis onto its face
-        s = np.linspace(0.0, 1.0, n)[:, None]
-        return np.asarray(tcp_pos) + (p + s * (j - p)) @ np.asarray(tcp_rot).T
-
-    def world(self, tcp_pos, tcp_rot) -> tuple[np.ndarray, np.ndarray]:
-        """Pad centres and normals in the world for a tcp pose: (5, n, 3) each."""
-        return np.asarray(tcp_pos) + self.pos @ np.asarray(tcp_rot).T, self.normal @ np.asarray(tcp_rot).T
 
     def contact_closure(self, tcp_pos, tcp_rot, sdf: Callable[[np.ndarray], np.ndarray],
                         margin: float = 0.0) -> np.ndarray:
@@ -99,9 +89,7 @@ def hand_reach(model: mujoco.MjModel, hand: HandSpec, n: int = 101) -> HandReach
     cs = np.linspace(0.0, 1.0, n)
     pos = np.zeros((len(FINGERS), n, 3))
     nor = np.zeros((len(FINGERS), n, 3))
-    jnt = np.zeros((len(FINGERS), n, 3))
-    tips = [model.body(b).id for b in hand.tip_bodies]
-    tip_joints = [int(model.body_jntadr[b]) for b in tips]
+
     for i, c in enumerate(cs):
         for a, q in zip(hand.actuators, closure_to_ctrl(hand, np.full(5, c))):
             d.qpos[model.jnt_qposadr[model.joint(a.joint).id]] = q
@@ -113,8 +101,7 @@ def hand_reach(model: mujoco.MjModel, hand: HandSpec, n: int = 101) -> HandReach
         for f, sid in enumerate(pads):
             pos[f, i] = R.T @ (d.site_xpos[sid] - d.site_xpos[tcp])
             nor[f, i] = R.T @ d.site_xmat[sid].reshape(3, 3)[:, 0]
-            jnt[f, i] = R.T @ (d.xanchor[tip_joints[f]] - d.site_xpos[tcp])
-    _REACH[hand.name] = HandReach(cs, pos, nor, jnt)
+    _REACH[hand.name] = HandReach(cs, pos, nor)
     return _REACH[hand.name]
 
 
@@ -358,8 +345,6 @@ class PickPlacePlan:
     close_margin: float | None = 0.15
     #: closure increment per policy step once near the object (synergy units)
     close_step: float = 0.025
-    #: fingers that close first (``guarded_grasp``); None: all together
-    lead: np.ndarray | None = None
     #: optional extra predicate before lifting (e.g. all three fingers in contact)
     grasp_done: Callable[[Percept], bool] | None = None
 
@@ -368,7 +353,7 @@ TOUCH_N = 0.4     # N, the runner's contact threshold (``RunnerConfig.touch_forc
 
 
 def guarded_grasp(pos, rot, close, force, contact=None, pre: float = 0.12, step: float = 0.025,
-                  hold_s: float = 0.5, tol: float = 0.02, done=None, lead=None) -> list[Phase]:
+                  hold_s: float = 0.5, tol: float = 0.02, done=None) -> list[Phase]:
     """Close the fingers selected by ``close`` (> 0) onto an object and squeeze.
 
     The runner closes at a fixed rate (0.12 synergy units per policy step) and stops a finger
@@ -377,9 +362,7 @@ def guarded_grasp(pos, rot, close, force, contact=None, pre: float = 0.12, step:
     hand pre-shapes to ``pre`` before the predicted contact (``contact``, from the perceived
     object and the hand's own kinematics), then closes in ``step`` increments (one policy step
     each; the remaining ones are skipped once every selected finger touches), and only then
-    applies the grip-force targets: the squeeze is ``force`` plus at most one small step.
-    ``lead`` (5 bools): these fingers close first, the others wait at their pre-shape until the
-    leaders touch (a light object is then pushed against the waiting fingers, not away)."""
+    applies the grip-force targets: the squeeze is ``force`` plus at most one small step."""
     close = np.asarray(close, dtype=float)
     force = np.asarray(force, dtype=float)
     sel = close > 0
@@ -390,23 +373,13 @@ def guarded_grasp(pos, rot, close, force, contact=None, pre: float = 0.12, step:
         start = np.where(sel, np.clip(np.asarray(contact, dtype=float) - pre, 0.0, close), 0.0)
         phases.append(Phase("preshape", pos, rot, closure=start, tol=tol))
 
-    def touching(mask):
-        def f(p: Percept) -> bool:
-            return bool(np.all(p.fingertip_force[mask] > TOUCH_N))
-        return f
+    def all_touch(p: Percept) -> bool:
+        return bool(np.all(p.fingertip_force[sel] > TOUCH_N))
 
-    groups = [sel] if lead is None else [sel & np.asarray(lead, bool), sel & ~np.asarray(lead, bool)]
-    done_mask = np.zeros(5, bool)
-    for gi, grp in enumerate(groups):
-        if not grp.any():
-            continue
-        n = int(np.ceil(float(np.max((close - start)[grp])) / step))
-        for k in range(1, n + 1):
-            c = np.where(grp, np.minimum(start + k * step, close), np.where(done_mask, close, start))
-            c = np.where(sel, c, 0.0)
-            name = f"close_{k}" if len(groups) == 1 else f"close{gi}_{k}"
-            phases.append(Phase(name, pos, rot, closure=c, tol=tol, skip_if=touching(grp | done_mask)))
-        done_mask |= grp
+    n = int(np.ceil(float(np.max(close - start)) / step)) if sel.any() else 0
+    for k in range(1, n + 1):
+        c = np.where(sel, np.minimum(start + k * step, close), 0.0)
+        phases.append(Phase(f"close_{k}", pos, rot, closure=c, tol=tol, skip_if=all_touch))
     phases.append(Phase("grasp", pos, rot, closure=close, grip_force=force, tol=tol, hold_s=hold_s, done=done))
     return phases
 
@@ -500,7 +473,7 @@ def pick_place_skill(plan: PickPlacePlan) -> Skill:
         # (the contact slides off its pad onto the link) must not run on and squeeze
         close = np.where(close > 0, np.minimum(close, np.asarray(plan.contact) + plan.close_margin), 0.0)
     grasp = guarded_grasp(g, rot, close, force, plan.contact, step=plan.close_step, hold_s=plan.grasp_hold_s,
-                          done=plan.grasp_done, lead=plan.lead)
+                          done=plan.grasp_done)
     fwd = rot[:, 2] * [1.0, 1.0, 0.0]
     back = -plan.approach_back * fwd / max(float(np.linalg.norm(fwd)), 1e-9)
     reach = [Phase("approach", g + back + [0, 0, plan.approach], rot, tol=0.01, speed=plan.speed),
