@@ -4,14 +4,24 @@ strip lying on the table, socket face up.
 Mechanism. The charger is a free body: a housing box and two flat blade prongs (NEMA 1-15
 geometry: 6.3 x 1.5 mm blades, 15.9 mm long, 12.7 mm apart), boxes all of them. The power strip
 is a fixture whose top plate is built from boxes around two rectangular slots (real walls on
-all four sides, ``slot_clearance`` per side), so a prong enters only when it is aligned with its
-slot in position and yaw. Inside each slot, ``entry_depth`` below the face, sits the slot's
-contact spring, modelled as a block on a vertical slide with dry friction (``frictionloss`` with
-the stiff friction constraint of STACK_NOTES.md): the prong tip lands on it and has to push it
-down, so going deeper takes half the ``insertion_force`` per prong, 10 N in all (OPERATOR_MODEL.md,
-USB Type-C figures as a proxy, range 5-20 N). Below that force nothing moves; above it the
+all four sides, ``slot_clearance`` per side) with a raised 45-degree bevelled rim around each
+slot (``lead_in``: boxes turned about the slot edges), so a prong enters only when it is aligned
+with its slot to within the clearance plus the lead-in, in position and yaw. Inside each slot,
+``entry_depth`` below the face, sits the slot's contact spring, modelled as a block on a
+vertical slide with dry friction (``frictionloss`` with the stiff friction constraint of
+STACK_NOTES.md): the prong tip lands on it and has to push it down, so going deeper takes half
+the ``insertion_force`` per prong, 10 N in all (OPERATOR_MODEL.md, USB Type-C figures as a
+proxy, range 5-20 N). Below that force nothing moves; above it the
 prongs slide in. The force reaches the prongs only through the pads' friction on the housing,
 so the grip force sets how hard the charger can be pushed before it slips up in the fingers.
+
+Randomisation: dock centre x 0.45-0.49 m, y -0.14..-0.08 m, yaw +-20 deg (the charger sits in it);
+power strip x 0.53-0.57 m, y 0.05-0.11 m, yaw +-20 deg.
+
+Skill: pinch the housing (hand pitched so thumb and fingers meet it at one height), lift, carry
+the prongs over the slots, align them by what is seen (integrating the remaining error), seat
+them by feel (press lightly on the face while circling outwards until they drop into the slot
+entries), then push and squeeze harder.
 
 Success: both prongs ``success_depth`` deep in their slots. Failures: ``dropped`` (out of the
 hand and down on the table, or tipped over, after it left the dock), ``misaligned_timeout`` (time

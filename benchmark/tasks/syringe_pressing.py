@@ -16,6 +16,8 @@ pushes the plunger in against the friction, and the fingers' force holds the bar
 same friction. Everything the plunger feels comes through the pads' contacts: with the hand
 replaying joint positions and no force targets the thumb rests on the plunger without pressing.
 
+Randomisation: rack (and syringe) x 0.49-0.53 m, y -0.03..0.03 m, yaw +-15 deg.
+
 Success: plunger travel >= ``success_travel`` of the stroke while the barrel is held off the rack
 and has not moved in the hand. Failures: ``barrel_slipped`` (barrel moved more than
 ``slip_threshold`` relative to the hand, or turned by more than ``slip_deg``, while touched),

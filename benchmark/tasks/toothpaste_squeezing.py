@@ -20,6 +20,16 @@ Mechanism.
   sliding and rolling friction) wherever they fall.
 - The toothbrush is a fixture on the table; paste blobs resting on its bristle block count.
 
+Randomisation: holder (and tube) x 0.44-0.48 m, y -0.07..-0.03 m, yaw +-15 deg; toothbrush head
+12 cm to the tube's left and 3.5 cm ahead of its shoulder, +-1.5 cm in x and y, handle pointing
+away (+y) +-20 deg.
+
+Skill: hand along the tube, pitched so the opened thumb sweeps forward beside the cap; close the
+thumb with a force target until the snap lets go; then pinch the tube across its flats at its
+middle (gently: pre-shape and close in small guarded steps, holding below the threshold), lift,
+bring the nozzle 2 cm over the bristles, squeeze above the threshold while drawing a strip
+along the head.
+
 Success: the lid is open and at least ``blobs_needed`` blobs rest on the bristles. Failures:
 ``dropped`` (the tube fell out of the hand after the lift), ``cap_closed_timeout`` (time ran out
 with the lid still shut), ``no_paste`` (time ran out with the lid open but too little paste on
