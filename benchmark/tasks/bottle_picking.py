@@ -196,8 +196,8 @@ class BottlePicking(Task):
         base = scene.objects["bottle"].pos
         goal = scene.objects["zone"].pos
         # Pinch across the body just below the shoulder: the palm sits ~6 cm above the grasp
-        # centre, so the grasp centre goes 2.5 cm below the body top (cap under the fingers'
-        # roots with ~1 cm clearance); the thumb (closing from the robot's side) swings in on a
+        # centre, so the grasp centre goes 2.5 cm below the body top (the cap stays ~2 cm under
+        # the fingers' roots); the thumb (closing from the robot's side) swings in on a
         # lower arc than the fingers, so the bottle axis sits 1.5 cm ahead of the grasp centre.
         grasp = base + np.array([-0.015, 0.0, v["body_height"] - 0.025])
         # Grip force from the physics: weight W = 0.2 kg * 9.81 = 1.96 N held by friction on two
