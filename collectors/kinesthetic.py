@@ -86,6 +86,8 @@ class KinestheticCoupling:
         self.arm_dof = world.arm.dadr.copy()
         self.cmd: HumanCommand | None = None
         self.max_spring_m = 0.0
+        self._last_t = -1.0
+        self.broken = False
 
     @property
     def phase(self) -> int:
@@ -102,6 +104,12 @@ class KinestheticCoupling:
 
     def __call__(self, world) -> None:
         m, d, p = world.model, world.data, self.p
+        if d.time < self._last_t:          # MuJoCo reset an unstable state: the world reports sim_error
+            self.broken = True
+        self._last_t = float(d.time)
+        if self.broken:
+            self.release()
+            return
         self.senses.push(self.snapshot())
         cmd = self.cmd = self.human.tick(float(d.time), DT)
         # -- arm: spring-damper from the operator's hand to the palm (at its centre of mass)
@@ -120,6 +128,11 @@ class KinestheticCoupling:
             ff = p.arm_internal_model * self.feedforward(m, d, com, cmd.vel, cmd.acc, cmd.angvel, cmd.angacc)
             force += ff[:3]
             torque += ff[3:]
+        f, tq = np.linalg.norm(force), np.linalg.norm(torque)     # human strength
+        if f > p.max_hand_force_n:
+            force = force * (p.max_hand_force_n / f)
+        if tq > p.max_hand_torque_nm:
+            torque = torque * (p.max_hand_torque_nm / tq)
         d.xfrc_applied[self.palm, :3] = force
         d.xfrc_applied[self.palm, 3:] = torque
         # -- fingers: straps towards the operator's finger configuration

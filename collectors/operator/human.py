@@ -196,9 +196,20 @@ class HumanOperator:
 
     def _look(self, t: float, seen: Seen) -> None:
         ph = self.phase
-        if seen.tcp_speed > self.p.settle_speed:        # judge the end of a movement once it stopped
-            self.next_look = t + 0.02
-            return
+        # holding still: judge the hand from everything seen since it stopped
+        since = t - (self.sub.t_end if self.sub is not None else self.t0)
+        lo, hi = 1e-3 * self.p.visual_integration_ms, 1e-3 * self.p.visual_hold_integration_ms
+        if since > lo:
+            seen = self.senses.seen(t, min(max(since, lo), hi))
+        # judge the end of a movement once the hand has stopped, waiting at most a visual reaction
+        # time for it (a hand that jitters, e.g. under tracking noise, is judged where it is)
+        if seen.tcp_speed > self.p.settle_speed:
+            if self._settle_deadline is None:
+                self._settle_deadline = t + 1e-3 * self.p.visual_reaction_ms
+            if t < self._settle_deadline:
+                self.next_look = t + 0.02
+                return
+        self._settle_deadline = None
         pos, rot = self._target(ph, seen)
         e = pos - seen.tcp_pos
         er = mat_to_rotvec(rot @ np.asarray(seen.tcp_rot).T)
@@ -220,6 +231,7 @@ class HumanOperator:
         self.next_look = self.sub.t_end + self._latency()
 
     _moved_in_phase = False
+    _settle_deadline: float | None = None
 
     def hand_pose(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         if self.sub is None:

@@ -54,6 +54,9 @@ class OperatorParams:
     tracking_rate_hz: float = _p(30.0, "Hz", "tracking rate, 30 Hz default mode: Meta developer docs, hands")
     tracking_dropout_p: float = _p(0.1, "1", "[EST] 0.05-0.2: per-frame dropout of a self-occluded finger, "
                                              "last pose held")
+    hand_filter_alpha: float = _p(0.2, "1", "[R] low-pass filter of the retargeted hand targets per tracking frame, "
+                                            "y += alpha (x - y): dex-retargeting's default as used by "
+                                            "Open-TeleVision (alpha 0.2)")
     # ------------------------------------------------------------------ human motor control
     visual_reaction_ms: float = _p(190.0, "ms", "visual reaction time: Kosinski, reaction-time review (Welford "
                                                 "1980); used to react to an unexpected seen event (contact)")
@@ -76,6 +79,11 @@ class OperatorParams:
     peak_wrist_speed: float = _p(3.0, "rad/s", "[EST] 2-4 rad/s: peak hand rotation speed in careful manipulation")
     settle_speed: float = _p(0.03, "m/s", "[EST] 0.02-0.05 m/s: the seen hand counts as stopped below this "
                                           "speed; a movement's end is judged (and corrected) once it stopped")
+    visual_integration_ms: float = _p(150.0, "ms", "[EST] 100-200 ms: the seen hand's position and speed are "
+                                                   "averaged over this window (temporal integration of vision)")
+    visual_hold_integration_ms: float = _p(400.0, "ms", "[EST] 300-500 ms: while holding still the operator judges "
+                                                        "where the robot hand is from what she saw since it stopped, "
+                                                        "up to this long (not from its jitter)")
     rot_tol_deg: float = _p(4.5, "deg", "[EST] 3-6 deg: orientation error a person accepts as on target")
     finger_close_time_s: float = _p(0.5, "s", "[EST] 0.3-0.7 s: closing the hand from open to the pinch, the "
                                               "grasp component of a reach (Jeannerod 1984)")
@@ -116,6 +124,10 @@ class OperatorParams:
     arm_internal_model: float = _p(1.0, "1", "[EST] 0-1: fraction of the robot arm's inertia the operator's "
                                              "feedforward compensates once adapted to it (internal models: "
                                              "Shadmehr & Mussa-Ivaldi, J Neurosci 14:3208, 1994); 0 = none")
+    max_hand_force_n: float = _p(60.0, "N", "[EST] 40-80 N: the largest force the operator's hand exerts on the "
+                                            "robot hand (a sustained one-arm push or pull)")
+    max_hand_torque_nm: float = _p(4.0, "N m", "[EST] 2-6 N m: the largest torque the operator's hand and wrist exert "
+                                               "on it")
     strap_stiffness_nm_per_rad: float = _p(0.5, "N m/rad", "[EST] 0.2-0.8 N m/rad: human finger joint stiffness "
                                                            "in series with a strap, per robot finger joint")
     strap_damping_nms_per_rad: float = _p(0.01, "N m s/rad", "[EST] 0.005-0.02 N m s/rad: its viscosity")

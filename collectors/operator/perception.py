@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from benchmark.sim.geometry import axis_angle_mat, mat_to_quat
+from benchmark.sim.geometry import axis_angle_mat, mat_to_quat, mat_to_rotvec, rotvec_to_mat
 from benchmark.tasks import Pose, SceneState
 
 
@@ -75,6 +75,17 @@ class DelayBuffer:
             raise LookupError("delay buffer is empty")
         i = bisect_right(self._t, t - self.delay + 1e-9) - 1
         return self._v[max(i, 0)]
+
+    def window(self, t: float, window: float) -> list:
+        """The samples taken in ``[t - delay - window, t - delay]`` (at least the one :meth:`get`
+        returns), oldest first."""
+        if not self._t:
+            raise LookupError("delay buffer is empty")
+        hi = bisect_right(self._t, t - self.delay + 1e-9) - 1
+        if hi < 0:
+            return [self._v[0]]
+        lo = min(max(bisect_right(self._t, t - self.delay - window + 1e-9), 0), hi)
+        return [self._v[i] for i in range(lo, hi + 1)]
 
     def mean(self, t: float, window: float):
         """Mean of the (array) samples taken in ``[t - delay - window, t - delay]`` (at least the
@@ -162,9 +173,10 @@ class Senses:
     loop_delay: float = 0.0
 
     def __init__(self, view: ViewModel, video_delay_s: float = 0.0, felt_delay_s: float | None = None,
-                 loop_delay_s: float = 0.0, integration_s: float = 0.0):
+                 loop_delay_s: float = 0.0, integration_s: float = 0.0, visual_window_s: float = 0.0):
         self.view = view
         self.integration = float(integration_s)
+        self.visual_window = float(visual_window_s)
         self._normals = DelayBuffer(video_delay_s)
         self.video = DelayBuffer(video_delay_s)
         self.touch = None if felt_delay_s is None else DelayBuffer(felt_delay_s)
@@ -177,13 +189,30 @@ class Senses:
         if self.touch is not None:
             self.touch.push(snap.t, (snap.normal, snap.shear))
 
-    def seen(self, t: float) -> Seen:
+    def seen(self, t: float, window: float | None = None) -> Seen:
+        """The newest visible state; the robot hand's pose and speed integrated over ``window``
+        (default ``visual_window_s``): a jittering hand is seen where it is on average."""
         s: Snapshot = self.video.get(t)
         v = self.view
-        R = s.tcp_rot
-        speed = 0.0 if s.tcp_vel is None else float(np.linalg.norm(s.tcp_vel)) * v.depth_scale
         normal = self._normals.mean(t, self.integration) if self.integration > 0 else s.normal
-        return Seen(v.scene(s.scene), v.point(s.tcp_pos), R, normal, s.t, speed)
+        window = self.visual_window if window is None else window
+        if window > 0:
+            win = self.video.window(t, window)
+            P = np.array([w.tcp_pos for w in win])
+            pos = P.mean(0)
+            R = s.tcp_rot
+            if len(win) > 1:
+                dR = np.mean([mat_to_rotvec(R.T @ w.tcp_rot) for w in win], axis=0)
+                R = R @ rotvec_to_mat(dR)
+                h = len(win) // 2
+                span = max(win[-1].t - win[0].t, 1e-3)
+                speed = float(np.linalg.norm(P[h:].mean(0) - P[:h].mean(0))) / (0.5 * span) * v.depth_scale
+            else:
+                speed = 0.0 if s.tcp_vel is None else float(np.linalg.norm(s.tcp_vel)) * v.depth_scale
+        else:
+            pos, R = s.tcp_pos, s.tcp_rot
+            speed = 0.0 if s.tcp_vel is None else float(np.linalg.norm(s.tcp_vel)) * v.depth_scale
+        return Seen(v.scene(s.scene), v.point(pos), R, normal, s.t, speed)
 
     def felt(self, t: float):
         if self.touch is None:
@@ -194,7 +223,8 @@ class Senses:
 def direct_senses(params, rng: np.random.Generator) -> Senses:
     """Kinesthetic teacher: direct view (no delay, small pose error) and touch (reflex latency)."""
     view = ViewModel(rng, 1e-3 * params.direct_pos_error_mm, np.radians(params.direct_rot_error_deg))
-    return Senses(view, 0.0, 1e-3 * params.reflex_latency_ms, 0.0, 1e-3 * params.contact_integration_ms)
+    return Senses(view, 0.0, 1e-3 * params.reflex_latency_ms, 0.0, 1e-3 * params.contact_integration_ms,
+                  1e-3 * params.visual_integration_ms)
 
 
 def video_senses(params, rng: np.random.Generator) -> Senses:
@@ -204,7 +234,7 @@ def video_senses(params, rng: np.random.Generator) -> Senses:
     view = ViewModel(rng, 1e-3 * params.direct_pos_error_mm, np.radians(params.video_rot_error_deg), eye=eye,
                      depth_scale=params.hmd_depth_scale, depth_sd=1e-3 * params.stereo_depth_error_mm)
     return Senses(view, 1e-3 * params.video_delay_ms, None, 1e-3 * (params.video_delay_ms + params.command_delay_ms),
-                  1e-3 * params.contact_integration_ms)
+                  1e-3 * params.contact_integration_ms, 1e-3 * params.visual_integration_ms)
 
 
 __all__ = ["DelayBuffer", "Seen", "Senses", "Snapshot", "ViewModel", "direct_senses", "video_senses"]

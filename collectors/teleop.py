@@ -1,0 +1,211 @@
+"""``teleop``: VR teleoperation, Open-TeleVision style.
+
+The operator's hand (the executor of :mod:`collectors.operator.human`: its wrist pose and finger
+closures, posed as a 21-keypoint human hand) is tracked by a simulated headset
+(:class:`retargeting.TrackedHand`: 11 mm fingertip error, 9.6 deg joint-angle error, 30 Hz,
+45 ms delay, dropouts of self-occluded fingers); the tracked palm frame gives the wrist pose,
+turned into arm joint targets by Pinocchio CLIK (:class:`retargeting.CLIK`, warm-started) and sent
+with ``world.step_joints``; the keypoints give the hand actuator targets by placo vector
+retargeting (:class:`retargeting.VectorRetargeter`), low-pass filtered per tracking frame. The
+command reaches the robot ``command_delay_ms`` after the hand moved (tracking delay included).
+
+The operator sees the scene only through the stereo video (``video_delay_ms`` glass-to-glass,
+distances compressed, depth error; :func:`~collectors.operator.perception.video_senses`) and feels
+nothing: grasps close until contact is *seen* and then squeeze open loop
+(:class:`~collectors.operator.grip.OpenLoopGrip`). Force-informed control is off.
+
+The executor runs at 100 Hz ahead of the robot by the command transport time: the target the robot
+reaches at the end of a policy step is what the tracker reports at that instant minus the
+transport; with a video delay shorter than one policy step minus the command delay the operator
+sees the newest simulated state instead (the effective delay is then at least ~26 ms).
+
+Recorded action = commanded tcp pose (forward kinematics of the CLIK solution, 6-D: position +
+rotation vector as ``arm.pose_to_vec``) + commanded actuator targets + the measured fingertip
+normal forces of the next frame (the last repeats).
+"""
+
+from __future__ import annotations
+
+import functools
+
+import mujoco
+import numpy as np
+
+from benchmark.dataset import Episode
+from benchmark.sim.robots import get_hand
+
+from .base import Collector
+from .operator.grip import OpenLoopGrip
+from .operator.human import HumanOperator
+from .operator.perception import Senses, Snapshot, video_senses
+from .recording import Recorder, build_meta, fingertip_forces
+
+DT = 0.01
+GRID = np.linspace(0.0, 2.0, 21)          # finger closures of the human-pose table
+
+
+@functools.lru_cache(maxsize=4)
+def closure_table(hand_name: str) -> np.ndarray:
+    """Human hand parameters (len(GRID), 21) for the closures in ``GRID`` (all fingers alike): the
+    human pose whose fingertips match the robot hand at that point of the skill's synergy
+    (extended linearly past the pinch for squeezing)."""
+    from retargeting import human_params_from_robot
+
+    hand = get_hand(hand_name)
+    lo, hi = np.asarray(hand.open_ctrl), np.asarray(hand.close_ctrl)
+    out, prev = [], None
+    for c in GRID:
+        prev = human_params_from_robot(hand, lo + c * (hi - lo), params0=prev)
+        out.append(prev)
+    return np.array(out)
+
+
+class HumanHandPose:
+    """Finger closures (5,) -> human hand parameters (21,), by interpolation per finger."""
+
+    def __init__(self, hand_name: str):
+        from retargeting.human_hand import finger_params
+
+        self.table = closure_table(hand_name)
+        self.idx = [finger_params(i) for i in range(5)]
+        self.OPP = self.idx[0][-1]
+
+    def params(self, closure) -> np.ndarray:
+        c = np.clip(np.asarray(closure, dtype=float), GRID[0], GRID[-1])
+        out = self.table[0].copy()
+        for i in (1, 2, 3, 4, 0):           # the thumb last: it owns the shared opposition angle
+            k = np.interp(c[i], GRID, np.arange(len(GRID)))
+            k0 = int(np.floor(k))
+            k1 = min(k0 + 1, len(GRID) - 1)
+            a = k - k0
+            out[self.idx[i]] = (1 - a) * self.table[k0, self.idx[i]] + a * self.table[k1, self.idx[i]]
+        return out
+
+    def tip_travel(self) -> np.ndarray:
+        """(5,) fingertip travel (m) of the human hand per unit closure, open -> pinch."""
+        from retargeting import keypoints
+        from retargeting.human_hand import TIP_KP
+
+        k0, k1 = keypoints(self.table[0]), keypoints(self.table[int(np.argmin(abs(GRID - 1.0)))])
+        return np.linalg.norm(k1[list(TIP_KP)] - k0[list(TIP_KP)], axis=1)
+
+
+class SensingHook:
+    """100 Hz hook: what the cameras (and so the video) would show, into the operator's senses."""
+
+    def __init__(self, world, senses: Senses):
+        self.world, self.senses = world, senses
+        m = world.model
+        self.tcp_site = m.site("tcp").id
+        self._v6 = np.zeros(6)
+        self._last_t = -1.0
+        self.broken = False
+
+    def __call__(self, world) -> None:
+        m, d = world.model, world.data
+        if d.time < self._last_t:          # MuJoCo reset an unstable state: the world reports sim_error
+            self.broken = True
+        self._last_t = float(d.time)
+        if self.broken:
+            return
+        f = fingertip_forces(world)
+        pos, rot = world.arm.ee_pose(d)
+        mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_SITE, self.tcp_site, self._v6, 0)
+        self.senses.push(Snapshot(float(d.time), world.task.perceive(m, d), pos, rot, f[:, 0].copy(),
+                                  np.hypot(f[:, 1], f[:, 2]), self._v6[3:].copy()))
+
+
+class TeleopCollector(Collector):
+    name = "teleop"
+
+    def env_kwargs(self) -> dict:
+        return {"force_control": False}
+
+    @functools.cached_property
+    def _tools(self) -> dict:
+        return {}
+
+    def _hand_tools(self, hand_name: str):
+        from retargeting import CLIK
+
+        if hand_name not in self._tools:
+            self._tools[hand_name] = (CLIK(hand_name), HumanHandPose(hand_name))
+        return self._tools[hand_name]
+
+    def collect(self, env, task_name: str, seed: int) -> Episode:
+        from retargeting import LowPass, TrackedHand, VectorRetargeter, keypoints, tcp_target
+
+        self._check_env(env, task_name)
+        env.reset(seed=seed)
+        w = env.world
+        m, d = w.model, w.data
+        hand = w.hand
+        op = self.operator
+        clik, pose = self._hand_tools(hand.name)
+        rng = np.random.default_rng(np.random.SeedSequence([int(seed), 0x54454C]))
+        senses = video_senses(op, rng)
+        grip = OpenLoopGrip(op, pose.tip_travel(), senses.loop_delay)
+        p0, r0 = w.arm.ee_pose(d)
+        human = HumanOperator(op, rng, env.task, hand, senses, grip, p0, r0, t0=w.time)
+        tracker = TrackedHand(tip_error_m=1e-3 * op.tracking_pos_error_mm,
+                              joint_angle_error_deg=op.tracking_angle_error_deg,
+                              delay_s=1e-3 * op.tracking_delay_ms, rate_hz=op.tracking_rate_hz,
+                              dropout_p=op.tracking_dropout_p, seed=int(rng.integers(2**31)))
+        tracker.reset(w.time)
+        retarget = VectorRetargeter(hand, output_filter=LowPass(op.hand_filter_alpha))
+        retarget.reset(hand.open_ctrl)
+        transport = max(0.0, 1e-3 * (op.command_delay_ms - op.tracking_delay_ms))
+        hook = SensingHook(w, senses)
+        rec = Recorder(env)
+        rec.start()
+        rec.frame(-1)
+        q_arm = w.arm_qpos()
+        q_hand = np.asarray(hand.open_ctrl, dtype=float)
+        shown = np.nan
+        tb = w.time                      # the operator's clock (100 Hz ticks)
+        phase = -1
+        cmds = []
+        w.control_hooks.append(hook)
+        hook(w)
+        status = "running"
+        try:
+            while True:
+                t_cmd = w.time + 0.1 - transport
+                while tb < t_cmd - 1e-9:
+                    tb += DT
+                    cmd = human.tick(tb, DT)
+                    phase = cmd.phase
+                    wrist = cmd.rot, cmd.pos - cmd.rot @ np.asarray(hand.tcp_offset)
+                    kp = tracker.update(tb, keypoints(pose.params(cmd.closure), wrist))
+                    if kp is not None and tracker.shown_capture_time != shown:     # a new tracking frame
+                        shown = tracker.shown_capture_time
+                        pos, rot = tcp_target(kp, hand)
+                        q_arm = clik.solve(q_arm, pos, rot, iters=5)
+                        q_hand = retarget.retarget(kp)
+                pos, rot = clik.fk(q_arm)
+                cmds.append(np.concatenate([pos, w.arm.pose_to_vec(pos, rot)[3:], q_hand]))
+                status = w.step_joints(q_arm, q_hand)
+                rec.frame(phase)
+                human.outcome(w.time, status == "success")
+                if status != "running":
+                    break
+                if human.gave_up:
+                    r = env.task.timeout_reason(m, d)
+                    status = "gave_up" if r == "timeout" else r
+                    break
+                if self.max_demo_s is not None and w.time >= self.max_demo_s - 1e-9:
+                    status = "capped"
+                    break
+        finally:
+            w.control_hooks.remove(hook)
+        forces = np.stack(rec.frames["fingertip_force"])[:, :, 0]
+        cmd_arr = np.stack(cmds + cmds[-1:])                     # frame t -> the command issued after it
+        actions = np.concatenate([cmd_arr, np.concatenate([forces[1:], forces[-1:]])], axis=1)
+        success = status == "success"
+        info = {**human.info(), "tracking_frames": int(tracker._k), "clik_last_error": float(
+            np.linalg.norm(clik.last_error))}
+        return Episode(rec.arrays(actions), build_meta(env, self, task_name, seed, success, status, float(w.time),
+                                                        info, rec))
+
+
+__all__ = ["HumanHandPose", "TeleopCollector", "closure_table"]
