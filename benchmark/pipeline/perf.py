@@ -13,7 +13,11 @@ Two ratios tell a loaded machine from a slow executor: ``cpu_share`` (the jobs' 
 their own wall seconds: 1 when every job had a core to itself, lower when other processes took
 the cores) and ``busy_fraction`` (the jobs' wall seconds over workers x the run's wall seconds:
 how much of the time the workers spent in jobs rather than starting up or waiting for the
-scheduler); ``speedup_if_cores_free`` = 2 x busy_fraction(2) / busy_fraction(1) is the speed-up
+scheduler); ``reference_pool`` is the same work on a plain ``multiprocessing`` pool, so
+``speedup_vs_reference`` says how much of what the machine gives right now the executor gets
+(on a shared machine with the kernel's per-session fair scheduling, autogroup, all processes of
+one session share one session's slice of the cores, so a busy neighbour caps every speed-up
+near 1); ``speedup_if_cores_free`` = 2 x busy_fraction(2) / busy_fraction(1) is the speed-up
 the executor would give if no other process competed for the cores. Every figure is a median
 over ``repeats``; the load average before and after says how busy the machine was.
 """
@@ -111,6 +115,25 @@ def _speedup(make1, make2, busy: list[Job], repeats: int) -> dict:
             "speedup_if_cores_free": 2 * med(busy_frac[2]) / med(busy_frac[1])}
 
 
+def _reference(busy: list[Job], repeats: int) -> dict:
+    """The same busy jobs on a plain ``multiprocessing`` pool of 1 and of 2 processes (spawned, the
+    pool's start counted): the speed-up this machine gives right now, for the executors to be
+    compared against."""
+    import multiprocessing as mp
+
+    steps = [j.params["steps"] for j in busy]
+    walls: dict[int, list] = {1: [], 2: []}
+    for _ in range(repeats):
+        for w in (1, 2):
+            t = time.perf_counter()
+            with mp.get_context("spawn").Pool(w) as pool:
+                pool.map(_busy, steps, chunksize=1)
+            walls[w].append(time.perf_counter() - t)
+    med = statistics.median
+    return {"busy_1_worker_s": med(walls[1]), "busy_2_workers_s": med(walls[2]),
+            "speedup_1_to_2": med(walls[1]) / med(walls[2])}
+
+
 def _calibrate(busy_s: float) -> int:
     _busy(500)
     t = time.perf_counter()
@@ -124,9 +147,11 @@ def perf_executors(n_trivial: int = 200, n_busy: int = 8, busy_s: float = 1.0, r
     steps = _calibrate(busy_s)
     busy = _jobs("_perf_busy", n_busy, steps=steps)
     res: dict = {"busy_job": {"steps": steps, "target_s": busy_s, "n_jobs": n_busy}}
+    res["reference_pool"] = ref = _reference(busy, repeats)
 
     local = {"overhead": _overhead(lambda: LocalExecutor(workers=2), n_trivial, repeats)}
     local.update(_speedup(lambda: LocalExecutor(workers=1), lambda: LocalExecutor(workers=2), busy, repeats))
+    local["speedup_vs_reference"] = local["speedup_1_to_2"] / ref["speedup_1_to_2"]
     res["local"] = local
 
     if ray:
@@ -148,6 +173,7 @@ def perf_executors(n_trivial: int = 200, n_busy: int = 8, busy_s: float = 1.0, r
             with ray_cluster(2, **kw):
                 _run(RayExecutor(), _jobs("_perf_noop", 4))
                 r.update(_speedup(lambda: _OneAtATime(RayExecutor()), RayExecutor, busy, repeats))
+            r["speedup_vs_reference"] = r["speedup_1_to_2"] / ref["speedup_1_to_2"]
             res["ray"] = r
     res["load_avg_before"] = list(load0)
     res["load_avg_after"] = list(os.getloadavg())
