@@ -49,7 +49,9 @@ class ClosedLoopGrip:
     time constant, ``K_est`` the operator's estimate of the force gained per unit of flexion,
     learnt from what is felt (the felt force change over the flexion made one reflex latency
     earlier, since contact), starting from ``grip_stiffness_prior_n``; the rate never exceeds the
-    free closing speed."""
+    free closing speed. The four fingers pressing together share one drive (their mean rate;
+    settled on their mean force): independent loops on fingers coupled through the object would
+    push it back and forth between them."""
 
     def __init__(self, params: OperatorParams, friction: float = 1.0, c_max: float = 2.5):
         self.p = params
@@ -94,18 +96,26 @@ class ClosedLoopGrip:
         self.force_target = np.where(grip > 0, f_star, 0.0)
         c_then = self._closure_at(t)
         settled = np.zeros(5, dtype=bool)
+        force_mode = (grip > 0) & touching
+        rates = np.zeros(5)
+        for i in np.flatnonzero(force_mode):
+            if not self._contact[i]:
+                self._contact[i], self._c_on[i], self._f_on[i] = True, c_then[i], normal[i]
+            dc_felt = c_then[i] - self._c_on[i]
+            if dc_felt > 0.05:          # refine slowly from what is felt
+                k_meas = (normal[i] - self._f_on[i]) / dc_felt
+                k_meas = float(np.clip(k_meas, 0.5 * p.grip_stiffness_prior_n, 10.0 * p.grip_stiffness_prior_n))
+                self.k_est[i] += 0.05 * (k_meas - self.k_est[i])
+            rates[i] = float(np.clip((f_star[i] - normal[i]) / (self.k_est[i] * tau), -rate, rate))
+        # the four fingers flex under one drive (the right hand's; the thumb is the left hand's):
+        # fingers pressing on the same object share the mean flexion rate instead of fighting
+        group = force_mode & (np.arange(5) > 0)
+        if group.sum() > 1:
+            rates[group] = rates[group].mean()
         for i in range(5):
             c = self.c[i]
-            if grip[i] > 0 and touching[i]:
-                if not self._contact[i]:
-                    self._contact[i], self._c_on[i], self._f_on[i] = True, c_then[i], normal[i]
-                dc_felt = c_then[i] - self._c_on[i]
-                if dc_felt > 0.05:          # refine slowly from what is felt
-                    k_meas = (normal[i] - self._f_on[i]) / dc_felt
-                    k_meas = float(np.clip(k_meas, 0.5 * p.grip_stiffness_prior_n, 10.0 * p.grip_stiffness_prior_n))
-                    self.k_est[i] += 0.05 * (k_meas - self.k_est[i])
-                dc = (f_star[i] - normal[i]) / (self.k_est[i] * tau)
-                c = min(c + float(np.clip(dc, -rate, rate)) * dt, self.c_max)
+            if force_mode[i]:
+                c = min(c + rates[i] * dt, self.c_max)
                 settled[i] = normal[i] >= (1.0 - p.force_jnd) * f_star[i]
                 if settled[i] and np.isnan(self._shear0[i]):
                     self._shear0[i] = shear[i]
@@ -126,6 +136,9 @@ class ClosedLoopGrip:
                     c = max(c - rate * dt, target[i])
                     settled[i] = c <= target[i] + EPS
             self.c[i] = max(c, 0.0)
+        if group.sum() > 1:                 # the group is settled when its mean force is reached
+            ok = np.mean(normal[group]) >= (1.0 - p.force_jnd) * np.mean(f_star[group])
+            settled[group] = ok
         self._settled = settled
         self._hist.append((t, self.c.copy()))
         if len(self._hist) > 64:

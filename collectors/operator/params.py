@@ -93,7 +93,7 @@ class OperatorParams:
                                                          "grip force reaches its target within ~3 of them, the "
                                                          "0.2-0.4 s loading phase of a precision grip (Johansson & "
                                                          "Westling 1984)")
-    grip_stiffness_prior_n: float = _p(10.0, "N", "[EST] 5-15 N per unit closure: the operator's first guess of how "
+    grip_stiffness_prior_n: float = _p(30.0, "N", "[EST] 10-50 N per unit closure: the operator's first guess of how "
                                                   "much force a finger gains per unit of further flexion at contact, "
                                                   "refined from what is felt")
     contact_integration_ms: float = _p(30.0, "ms", "[EST] 20-40 ms: contact forces are felt (or seen) averaged "
@@ -128,8 +128,10 @@ class OperatorParams:
                                             "robot hand (a sustained one-arm push or pull)")
     max_hand_torque_nm: float = _p(4.0, "N m", "[EST] 2-6 N m: the largest torque the operator's hand and wrist exert "
                                                "on it")
-    strap_stiffness_nm_per_rad: float = _p(0.5, "N m/rad", "[EST] 0.2-0.8 N m/rad: human finger joint stiffness "
-                                                           "in series with a strap, per robot finger joint")
+    strap_stiffness_nm_per_rad: float = _p(2.0, "N m/rad", "[EST] 1-3 N m/rad: an active human finger's joint "
+                                                           "stiffness (fingertip stiffness 0.2-0.8 N/mm, as "
+                                                           "human_finger_stiffness_n_per_mm, times a 6-8 cm lever "
+                                                           "squared) in series with a strap, per robot finger joint")
     strap_damping_nms_per_rad: float = _p(0.01, "N m s/rad", "[EST] 0.005-0.02 N m s/rad: its viscosity")
     # ------------------------------------------------------------------ task-level behaviour
     max_retries: int = _p(3, "1", "[EST] 2-4: re-approaches of a failed phase (slip, timeout) before giving up")

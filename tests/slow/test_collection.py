@@ -1,0 +1,65 @@
+"""Slow collection study (not run by ``make test``): 20 attempts per task with default operator
+parameters on the Inspire hand, the KineDex paper's data-collection comparison.
+
+* kinesthetic succeeds on at least 18 of 20 on bottle, cup, cap, charger and syringe (the paper:
+  20 / 20 / 20 / 18 / 20);
+* teleop's counts and both collectors' median demonstration times are printed beside the paper's
+  (teleop 19 / 9 / 7 / 0 / 4; kinesthetic under 1/3 of teleop's time on bottle, ~1/2 on syringe)
+  and written to ``runs/slow_collection.json``; they are findings, not assertions.
+
+Run: ``MUJOCO_GL=egl .venv/bin/python -m pytest tests/slow/test_collection.py -q -s``
+"""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from benchmark.tasks import TASKS
+from collectors import COLLECTORS, make_collection_env, make_collector
+
+PAPER = {"bottle_picking": (20, 19), "cup_picking": (20, 9), "cap_twisting": (20, 7), "charger_plugging": (18, 0),
+         "syringe_pressing": (20, 4)}
+SEEDS = range(20)
+RESULTS: dict = {}
+
+
+def _collect(name: str, task: str) -> dict:
+    c = make_collector(name)
+    env = make_collection_env(c, task, "inspire", 48, 64)
+    rows = []
+    for s in SEEDS:
+        ep = c.collect(env, task, s)
+        rows.append((ep.meta["success"], ep.meta["failure_reason"], ep.meta["duration_s"]))
+    env.close()
+    ok = [d for s, _, d in rows if s]
+    fails = [r for s, r, _ in rows if not s]
+    res = {"successes": len(ok), "attempts": len(rows), "median_demo_s": float(np.median(ok)) if ok else None,
+           "failures": {r: fails.count(r) for r in set(fails)}}
+    RESULTS.setdefault(task, {})[name] = res
+    out = Path("runs")
+    out.mkdir(exist_ok=True)
+    (out / "slow_collection.json").write_text(json.dumps(RESULTS, indent=1))
+    print(f"\n{name} {task}: {res['successes']}/20 (paper {PAPER[task][0 if name == 'kinesthetic' else 1]}/20), "
+          f"median {res['median_demo_s']} s, failures {res['failures']}")
+    return res
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("task", [t for t in PAPER if t in TASKS])
+def test_kinesthetic_collects_at_least_18_of_20(task):
+    res = _collect("kinesthetic", task)
+    assert res["successes"] >= 18, res
+
+
+@pytest.mark.slow
+@pytest.mark.skipif("teleop" not in COLLECTORS, reason="teleop collector unavailable")
+@pytest.mark.parametrize("task", [t for t in PAPER if t in TASKS])
+def test_teleop_counts_and_times_are_reported(task):
+    res = _collect("teleop", task)
+    kin = RESULTS.get(task, {}).get("kinesthetic")
+    if kin and kin["median_demo_s"] and res["median_demo_s"]:
+        print(f"  time ratio kinesthetic/teleop {kin['median_demo_s'] / res['median_demo_s']:.2f} "
+              f"(paper: < 1/3 on bottle, ~1/2 on syringe)")
+    assert res["attempts"] == 20
