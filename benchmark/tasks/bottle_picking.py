@@ -42,6 +42,8 @@ from .common import GEOM, add_geom, add_marker, add_object, set_free_pose, top_g
 XI1 = 1.841          # first root of J1', first antisymmetric sloshing mode of a cylinder
 G = 9.81
 RHO_WATER = 1000.0   # kg/m^3
+PAD_MU = 1.0         # fingertip pad friction (SceneConfig.pad_friction; pads win the friction mix)
+GRASP_PITCH = 0.3    # rad (17 deg), fingers pitched down, skill geometry
 
 
 @dataclass
@@ -189,25 +191,37 @@ class BottlePicking(Task):
         return SceneState({"bottle": self.body_pose(model, data, "bottle"),
                            "zone": Pose(self.goal.copy(), np.array([1.0, 0, 0, 0]))},
                           {"bottle_radius": self.params.radius, "bottle_height": self.params.height,
-                           "body_height": self.params.body_height, "zone_radius": self.params.zone_radius})
+                           "body_height": self.params.body_height, "zone_radius": self.params.zone_radius,
+                           "bottle_mass": self.params.shell_mass + self.params.water_mass})
 
     def skill(self, scene: SceneState, hand) -> Skill:
         v = scene.values
         base = scene.objects["bottle"].pos
         goal = scene.objects["zone"].pos
-        # Pinch across the body just below the shoulder: the palm sits ~6 cm above the grasp
-        # centre, so the grasp centre goes 2.5 cm below the body top (the cap stays ~2 cm under
-        # the fingers' roots); the thumb (closing from the robot's side) swings in on a
-        # lower arc than the fingers, so the bottle axis sits 1.5 cm ahead of the grasp centre.
-        grasp = base + np.array([-0.015, 0.0, v["body_height"] - 0.025])
-        # Grip force from the physics: weight W = 0.2 kg * 9.81 = 1.96 N held by friction on two
-        # opposed sides with the pads' mu = 1.0 -> at least W / (2 mu) = 0.98 N normal per side.
-        # Safety factor 3 over that (lift and stop accelerations, the slosh mass swinging, the
-        # moment of the slightly offset contacts): ~3 N per side, the thumb against index + middle.
-        force = np.array([3.0, 1.5, 1.5, 0.0, 0.0])
-        close = np.array([1.0, 1.0, 1.0, 0.0, 0.0])
-        rot = top_grasp(0.0)
+        # Pinch across the body just below the shoulder, the grasp centre 2 cm below the body
+        # top and 5 mm behind the axis: the cap then sits under the fingers' roots, which barely
+        # move down as the fingers curl (further forward the curling fingers press on the cap).
+        # The hand is pitched (fingers down) by GRASP_PITCH: the thumb closes on a lower arc than
+        # the fingers, and the pitch brings their contacts closer to one height (see the grip
+        # force below).
+        grasp = base + np.array([-0.005, 0.0, v["body_height"] - 0.02])
+
+        pitch = GRASP_PITCH
+        rot = top_grasp(0.0, pitch)
         contact = self.reach.contact_closure(grasp, rot, cylinder_sdf(base, v["bottle_radius"]))
+        # Grip force from the physics. The weight W = m g (0.2 kg: 1.96 N) hangs from friction on
+        # two opposed sides, pad friction mu = 1.0. The thumb touches lower than the fingers (by
+        # dz, predicted from the hand's kinematics), so the two normal forces N form a couple
+        # N dz that friction must balance across the width w: the thumb's friction becomes
+        # W/2 + N dz/w <= mu N, i.e. N >= W / (2 (mu - dz/w)) (0.98 N for level contacts; at
+        # dz/w -> mu no grip holds). Safety factor 2 over that minimum for the lift and stop
+        # accelerations and the slosh mass swinging: N per side, the thumb against index + middle.
+        z = [self.reach.pad_point(f, contact[f], grasp, rot)[2] for f in range(3)]
+        dz_w = max(0.0, 0.5 * (z[1] + z[2]) - z[0]) / (2 * v["bottle_radius"])
+        weight = v["bottle_mass"] * 9.81
+        n_side = float(np.clip(2.0 * weight / (2 * max(PAD_MU - dz_w, 0.2)), 1.5, 6.0))
+        force = np.array([n_side, n_side / 2, n_side / 2, 0.0, 0.0])
+        close = np.array([1.0, 1.0, 1.0, 0.0, 0.0])
         return pick_place_skill(PickPlacePlan(
-            obj="bottle", obj_pos=base, grasp=grasp, yaw=0.0, pitch=0.0, place=goal, close=close, force=force,
+            obj="bottle", obj_pos=base, grasp=grasp, yaw=0.0, pitch=pitch, place=goal, close=close, force=force,
             contact=contact, lift=0.07, carry_clear=0.06, place_clear=0.01, place_press=0.002, retreat=0.08))
