@@ -331,7 +331,6 @@ class PickPlacePlan:
     retreat: float = 0.08
     probe: float = 0.0              # m, how far below the expected place the set-down may go
     stage_step: float = 0.0015      # m, set-down step (one policy step each)
-    block_tol: float = 0.0015       # m, tcp this far above the last step's target = blocked
     slip_tol: float = 0.0015        # m, object this far up in the hand = resting on the support
     speed: float = 0.2              # m/s, free moves
     slow: float = 0.06              # m/s, moves near or with the object
@@ -389,9 +388,11 @@ def set_down_stages(plan: PickPlacePlan, over, offset, held: dict, rot, close, f
     ``place_clear`` above its place down to ``place_press`` (and ``probe`` further, in case the
     support is higher than perceived), stopping at the first sign of touchdown:
 
-    * seen: the object stopped descending with the hand, or slid up in the hand;
-    * felt: a gripping finger's normal force rose (the support takes the load and wedges it);
-    * the arm did not reach the previous step's target (blocked by the support).
+    * seen: the object stopped descending (its support holds it, whether the arm is blocked or
+      the object slips in the hand), or slid up in the hand;
+    * felt: a gripping finger's normal force rose (the support takes the load and wedges it).
+
+    (The tcp lagging behind its target is no cue: a compliant, hand-guided arm always lags.)
 
     Where it stopped is latched in ``held["release_at"]`` for the release. Open-loop, a few
     millimetres of misjudged height would press the object into its support with the stiff arm
@@ -411,15 +412,13 @@ def set_down_stages(plan: PickPlacePlan, over, offset, held: dict, rot, close, f
                 held["felt0"] = felt.copy()
                 held["z_obj"] = z_obj
                 return False
-            prev = over(dzs[k - 1])(p.scene)[0]
-            blocked = p.tcp_pos[2] - prev[2] > plan.block_tol
             slipped = (z_obj - p.tcp_pos[2]) - offset()[2] > plan.slip_tol
             stalled = held["z_obj"] - z_obj < 0.3 * (dzs[k - 2] - dzs[k - 1])
             pressed = bool(np.any(felt - held["felt0"] > np.maximum(0.3, 0.5 * held["felt0"])))
             held["z_obj"] = z_obj
-            if blocked or slipped or stalled or pressed:
+            if slipped or stalled or pressed:
                 held["release_at"] = p.tcp_pos.copy()
-                held["touchdown"] = {"blocked": blocked, "slipped": slipped, "stalled": stalled, "pressed": pressed}
+                held["touchdown"] = {"slipped": slipped, "stalled": stalled, "pressed": pressed}
                 return True
             return False
         return f
