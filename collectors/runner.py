@@ -117,7 +117,8 @@ class SkillRunner:
             pct = Percept(scene, np.asarray(tcp_pos), np.asarray(tcp_rot), felt, self.phase_time)
             if ph.done is None or ph.done(pct):
                 self._advance()
-        elif self.phase_time > ph.timeout_s:
+                return cmd
+        if self.phase_time > ph.timeout_s:   # reached or not: a phase never waits forever
             self._advance(f"{ph.name}_timeout")
         return cmd
 

@@ -45,6 +45,9 @@ def build_spec(hand: HandSpec, task=None, cfg: SceneConfig | None = None) -> muj
     cfg = cfg or SceneConfig()
     spec = mujoco.MjSpec.from_file(str(urdf_path(hand.name)))
     spec.modelname = f"kinedex_{hand.name}_{task.name if task else 'empty'}"
+    # the URDF asks MuJoCo to discard visual-only geoms; scene markers and the operator's bodies
+    # are visual-only by design, so keep them (the URDF itself has no visual elements)
+    spec.compiler.discardvisual = False
     opt = spec.option
     opt.timestep = cfg.timestep
     opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST

@@ -1,0 +1,57 @@
+"""End to end on the smoke profile: the run is killed during training, rerun, finishes reusing the
+finished stages, and its report's numbers equal those recomputed from results.csv."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+pytestmark = pytest.mark.xdist_group("pipeline")
+
+
+def _wait_for(pred, timeout):
+    t = time.time()
+    while time.time() - t < timeout:
+        if pred():
+            return True
+        time.sleep(0.5)
+    return False
+
+
+def test_smoke_bench_survives_a_kill_and_reports_what_it_ran(tmp_path):
+    run = tmp_path / "run"
+    env = {**os.environ, "MUJOCO_GL": "egl"}
+    proc = subprocess.Popen([sys.executable, "-m", "benchmark", "bench", "--profile", "smoke", "--out", str(run),
+                             "--workers", "2"], env=env, start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    started = _wait_for(lambda: any((run / "jobs" / "train").glob("*")) if (run / "jobs" / "train").exists()
+                        else False, timeout=400)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert started, "training never started: " + proc.stderr.read().decode()[-2000:]
+    finished_before = {p.name for p in (run / "jobs").glob("*/*") if not p.name.endswith(".work")}
+    assert finished_before, "some stages must have finished before the kill"
+
+    r = subprocess.run([sys.executable, "-m", "benchmark", "bench", "--profile", "smoke", "--out", str(run),
+                        "--workers", "2", "--json"], env=env, capture_output=True, text=True, timeout=900)
+    assert r.returncode == 0, r.stderr[-3000:]
+    summary = json.loads(r.stdout)
+    assert summary["failed"] == 0 and summary["skipped"] == 0
+    assert summary["reused"] >= len(finished_before), "finished stages must be reused, not redone"
+    assert not list((run / "jobs").glob("*/*.work")), "no partial outputs left behind"
+
+    from reports.build import recompute_from_csv
+
+    report = run / "report"
+    for name in ("report.md", "report.html", "summary.json", "results.csv"):
+        assert (report / name).exists(), name
+    recomputed = recompute_from_csv(report / "results.csv")
+    stored = json.loads((report / "summary.json").read_text())["headline"]
+    assert stored == recomputed
+    studies = {row.split(",")[0] for row in (run / "results" / "trials.csv").read_text().splitlines()[1:]}
+    assert {"collection", "policy", "teleop_vs_kinesthetic", "sweep"} <= studies
