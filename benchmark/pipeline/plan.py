@@ -71,7 +71,8 @@ def _eval(plan: Plan, train_id: str, task, hand, collector, variant, study) -> l
     ids = []
     for seeds in _blocks(p.eval_trials, p.trials_per_job, p.eval_seed0):
         jid = f"eval/{study}/{task}/{hand}/{collector}/{variant}/{seeds[0]}-{seeds[-1]}"
-        ids.append(plan.add(Job(jid, "eval", {"variant": variant, "seeds": seeds, "max_s": p.eval_max_s}, (train_id,),
+        ids.append(plan.add(Job(jid, "eval", {"variant": variant, "seeds": seeds, "max_s": p.eval_max_s,
+                                              "task": task, "hand": hand, "collector": collector}, (train_id,),
                                 tags={"study": study, "collector": collector})))
     return ids
 

@@ -46,10 +46,9 @@ def collect(params: dict, inputs: dict, work: Path) -> dict:
 def preprocess(params: dict, inputs: dict, work: Path) -> dict:
     """Merge the collect blocks of one task into one store and add inpainted frames
     (``<cam>_rgb_inpainted``) with the profile's segmenter and inpainter."""
-    from collectors.recording import SimReplayContext
-
     from benchmark.dataset import EpisodeStore
     from benchmark.preprocess import make_inpainter, make_segmenter, preprocess_episode
+    from collectors.recording import SimReplayContext
 
     out_path = work / STORE
     if out_path.exists():        # an interrupted merge is redone from scratch
@@ -89,11 +88,10 @@ def preprocess(params: dict, inputs: dict, work: Path) -> dict:
 @stage("quality")
 def quality(params: dict, inputs: dict, work: Path) -> dict:
     """Inpainting quality against the clean re-render, per segmenter x inpainter x view."""
-    from collectors.recording import SimReplayContext
-
     from benchmark.dataset import EpisodeStore
     from benchmark.preprocess import make_inpainter, make_segmenter
     from benchmark.preprocess.quality import aggregate_episodes, evaluate_episode
+    from collectors.recording import SimReplayContext
 
     src = EpisodeStore.open(Path(_only(inputs)["dir"]) / STORE)
     rows = []
@@ -135,9 +133,12 @@ def train(params: dict, inputs: dict, work: Path) -> dict:
     cfg = make_config(params["preset"], **{k: tuple(v) if isinstance(v, list) else v
                                            for k, v in params.get("overrides", {}).items()})
     keys = [k for k in src.keys if k in set(cfg.obs_keys) | {"action"} or k.endswith("_rgb_inpainted")]
+    if not src.indices(success_only=True):
+        # a legitimate outcome (e.g. no teleop attempt succeeded): no policy exists, and its
+        # evaluation trials are recorded as failures with the reason ``no_demonstrations``
+        return {"checkpoint": None, "steps": 0, "demos": 0, "final_loss": None,
+                "reason": "no successful demonstrations"}
     arrays, ends = src.training_arrays(keys, success_only=True)
-    if len(ends) == 0:
-        raise ValueError(f"no successful demonstrations to train on in {src.path if hasattr(src, 'path') else src}")
     meta0 = src.episode_meta(src.indices(success_only=True)[0])
     trainer = Trainer(cfg, arrays, ends, work, variant, seed=params.get("seed", 0), max_steps=params.get("steps"),
                       num_epochs=params.get("epochs"), checkpoint_every=params.get("checkpoint_every", 200),
@@ -160,7 +161,13 @@ def evaluate(params: dict, inputs: dict, work: Path) -> dict:
     from policies.variants import get_variant
 
     variant = get_variant(params["variant"])
-    ckpt = Path(_only(inputs)["dir"]) / _only(inputs)["result"]["checkpoint"]
+    trained = _only(inputs)["result"]
+    if trained["checkpoint"] is None:
+        return {"trials": [{"seed": int(s), "success": False, "failure_reason": "no_demonstrations", "duration_s": 0.0}
+                           for s in params["seeds"]],
+                "task": params["task"], "hand": params["hand"], "collector": params["collector"],
+                "variant": variant.name}
+    ckpt = Path(_only(inputs)["dir"]) / trained["checkpoint"]
     policy = load_policy(ckpt)
     meta = policy.checkpoint_info["metadata"]
     env = E.make(meta["task"], hand=meta["hand"], height=meta["height"], width=meta["width"],
