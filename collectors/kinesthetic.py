@@ -14,7 +14,9 @@ the operator's finger closure (the skill's synergy, extended past the pinch when
 
 Feedback: direct view (small pose error, no delay) and touch: the operator feels the fingertip
 forces (contact sensors) after the reflex latency and closes until the felt force reaches the
-skill's grip force (:class:`~collectors.operator.grip.ClosedLoopGrip`). The force on an object is
+skill's grip force; an unexpected contact anywhere on the robot hand (``collision_detect_n``,
+felt after the reflex latency while no contact is meant) makes the operator stop pushing and look
+again (:class:`~collectors.operator.grip.ClosedLoopGrip`). The force on an object is
 what the strap springs make of the finger flexion it resists.
 
 Recording: cameras see the operator's forearms and hands (visual-only mocap bodies, group 5, names
@@ -35,10 +37,11 @@ from .base import Collector
 from .operator.body import OperatorBodies
 from .operator.grip import ClosedLoopGrip
 from .operator.human import HumanCommand, HumanOperator
-from .operator.perception import Senses, Snapshot, direct_senses
+from .operator.perception import DelayBuffer, Senses, Snapshot, direct_senses
 from .recording import Recorder, build_meta, fingertip_forces
 
 DT = 0.01          # control tick (s)
+LAMBDA_REG = 0.02  # 1/kg, 1/(kg m^2): caps the effective mass (inertia) the feedforward assumes at 50
 
 
 def strap_map(model: mujoco.MjModel, hand) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -57,6 +60,14 @@ def strap_map(model: mujoco.MjModel, hand) -> tuple[np.ndarray, np.ndarray, np.n
     qadr = np.array([model.jnt_qposadr[model.joint(j).id] for j in names])
     dof = np.array([model.jnt_dofadr[model.joint(j).id] for j in names])
     return qadr, dof, base, M
+
+
+def _in_subtree(m: mujoco.MjModel, b: int, root: int) -> bool:
+    while b > 0:
+        if b == root:
+            return True
+        b = int(m.body_parentid[b])
+    return False
 
 
 def pad_friction(model: mujoco.MjModel) -> float:
@@ -88,6 +99,10 @@ class KinestheticCoupling:
         self.max_spring_m = 0.0
         self._last_t = -1.0
         self.broken = False
+        hand_bodies = {b for b in range(m.nbody) if _in_subtree(m, b, self.palm)}
+        self.hand_geom = np.array([m.geom_bodyid[g] in hand_bodies for g in range(m.ngeom)])
+        self.felt_collision = DelayBuffer(1e-3 * params.reflex_latency_ms)
+        self._f6 = np.zeros(6)
 
     @property
     def phase(self) -> int:
@@ -111,6 +126,9 @@ class KinestheticCoupling:
             self.release()
             return
         self.senses.push(self.snapshot())
+        self.felt_collision.push(float(d.time), self.hand_contact_force(m, d))
+        if (self.felt_collision.get(float(d.time)) > p.collision_detect_n and not self.human.expects_contact):
+            self.human.stop(float(d.time), *world.arm.ee_pose(d))
         cmd = self.cmd = self.human.tick(float(d.time), DT)
         # -- arm: spring-damper from the operator's hand to the palm (at its centre of mass)
         R_t = cmd.rot
@@ -128,11 +146,10 @@ class KinestheticCoupling:
             ff = p.arm_internal_model * self.feedforward(m, d, com, cmd.vel, cmd.acc, cmd.angvel, cmd.angacc)
             force += ff[:3]
             torque += ff[3:]
-        f, tq = np.linalg.norm(force), np.linalg.norm(torque)     # human strength
-        if f > p.max_hand_force_n:
-            force = force * (p.max_hand_force_n / f)
-        if tq > p.max_hand_torque_nm:
-            torque = torque * (p.max_hand_torque_nm / tq)
+        # human strength: the whole wrench is scaled down together (its direction kept)
+        scale = min(1.0, p.max_hand_force_n / max(np.linalg.norm(force), 1e-9),
+                    p.max_hand_torque_nm / max(np.linalg.norm(torque), 1e-9))
+        force, torque = force * scale, torque * scale
         d.xfrc_applied[self.palm, :3] = force
         d.xfrc_applied[self.palm, 3:] = torque
         # -- fingers: straps towards the operator's finger configuration
@@ -154,7 +171,9 @@ class KinestheticCoupling:
         mujoco.mj_jacDot(m, d, self.jacp, self.jacr, com, self.palm)
         Jdot_qd = np.concatenate([self.jacp @ d.qvel, self.jacr @ d.qvel])
         mujoco.mj_solveM(m, d, self._X, J)                 # X = J M^-1 (M symmetric)
-        lam = np.linalg.inv(J @ self._X.T + 1e-9 * np.eye(6))
+        # regularised like damped least squares: an operator never supplies the huge wrenches an
+        # ill-conditioned (near-singular) direction of the arm would need
+        lam = np.linalg.inv(J @ self._X.T + LAMBDA_REG * np.eye(6))
         tau = np.zeros(m.nv)
         tau[self.arm_dof] = (d.qfrc_bias - d.qfrc_gravcomp)[self.arm_dof]
         if np.any(vel) or np.any(angvel):
@@ -163,6 +182,19 @@ class KinestheticCoupling:
             tau[self.arm_dof] += m.dof_damping[self.arm_dof] * qd
         a = np.concatenate([acc, angacc])
         return lam @ (a - Jdot_qd + self._X @ tau)
+
+    def hand_contact_force(self, m, d) -> float:
+        """Total normal contact force on the robot hand from anything else (N): what the teacher
+        feels of a collision through the hand-over-hand grip."""
+        total = 0.0
+        hg = self.hand_geom
+        for i in range(d.ncon):
+            c = d.contact[i]
+            a, b = hg[c.geom1], hg[c.geom2]
+            if a != b:
+                mujoco.mj_contactForce(m, d, i, self._f6)
+                total += abs(self._f6[0])
+        return total
 
     def release(self) -> None:
         d = self.world.data

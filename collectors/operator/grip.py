@@ -8,8 +8,9 @@ that are tracked and retargeted (teleop). No force is ever commanded: the force 
 what the straps' stiffness, or the servo stiffness of the retargeted hand, makes of the finger
 flexion the object resists.
 
-* :class:`ClosedLoopGrip` (kinesthetic, touch intact): closes at the human closing speed until
-  contact is felt, then adjusts the flexion on the felt normal force — delayed by the reflex
+* :class:`ClosedLoopGrip` (kinesthetic, touch intact): closes at the human closing speed, slowing
+  into the planned closure (``finger_approach_tau_ms``), until contact is felt, then adjusts the
+  flexion on the felt normal force — delayed by the reflex
   latency (74 ms, Johansson & Westling 1987), with a loop time constant of the loading phase and
   a learnt estimate of the finger's force per flexion — towards the skill's grip force, raised to
   ``grip_safety_margin`` x the felt slip force (load / friction) when the load demands it
@@ -40,6 +41,7 @@ from .motor import min_jerk
 from .params import OperatorParams
 
 EPS = 1e-3
+SETTLE = 0.005      # closure units: close enough to the planned closure to count as there
 
 
 class ClosedLoopGrip:
@@ -84,6 +86,7 @@ class ClosedLoopGrip:
         p = self.p
         rate = 1.0 / p.finger_close_time_s
         tau = 1e-3 * p.grip_force_time_constant_ms
+        slow = 1e-3 * p.finger_approach_tau_ms
         target = np.asarray(target, dtype=float)
         grip = np.asarray(grip_force, dtype=float)
         normal = np.asarray(normal, dtype=float)
@@ -129,8 +132,15 @@ class ClosedLoopGrip:
                     if touching[i]:
                         settled[i] = True
                     else:
-                        limit = self.c_max if grip[i] > 0 and c >= target[i] - EPS else target[i]
-                        c = min(c + rate * dt, limit)
+                        searching = grip[i] > 0 and c >= target[i] - SETTLE
+                        limit = self.c_max if searching else target[i]
+                        # free closing slows into the planned closure (searching past it: slowly)
+                        v = rate if searching else min(rate, (target[i] - c) / slow + 0.05)
+                        if searching:
+                            v = min(rate, 0.1 / slow)
+                        c = min(c + v * dt, limit)
+                        if not searching and target[i] - c < SETTLE:
+                            c = target[i]
                         settled[i] = grip[i] <= 0 and c >= target[i] - EPS
                 else:
                     c = max(c - rate * dt, target[i])

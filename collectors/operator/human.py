@@ -74,6 +74,7 @@ class HumanState:
     phases: list[PhaseLog] = field(default_factory=list)
     submovements: int = 0
     corrective: int = 0
+    stops: int = 0
     gave_up: str = ""
 
 
@@ -130,6 +131,7 @@ class HumanOperator:
                 "phase_log": [[ph.name, round(ph.t_start, 3), None if ph.t_end is None else round(ph.t_end, 3),
                                ph.outcome] for ph in s.phases],
                 "submovements": s.submovements, "corrective_submovements": s.corrective,
+                "collision_stops": s.stops,
                 "gave_up": s.gave_up}
 
     # ------------------------------------------------------------------ phases
@@ -165,6 +167,25 @@ class HumanOperator:
         if outcome == "done" and np.any(self._grip_target > 0):
             self.held = True
         self.index += 1
+
+    def stop(self, t: float, pos, rot) -> None:
+        """Unexpected resistance felt: stop pushing — the hand stays where the robot hand is — and
+        look again after a visual-correction latency (a new submovement, with new noise)."""
+        if t < self._stop_until:
+            return
+        self.sub = None
+        self.h_pos, self.h_rot = np.asarray(pos, dtype=float).copy(), np.asarray(rot, dtype=float).copy()
+        self.next_look = t + 1e-3 * self.p.visual_correction_ms
+        self._stop_until = self.next_look
+        self.state.stops += 1
+
+    @property
+    def expects_contact(self) -> bool:
+        """Holding an object or closing on it with a grip-force target: contact is meant."""
+        ph = self.phase
+        return self.held or ph is None or bool(np.any(np.asarray(ph.grip_force) > 0))
+
+    _stop_until = -1.0
 
     def retry(self, t: float, reason: str) -> None:
         """Start over: look again, re-plan from the seen scene, re-approach."""
@@ -220,10 +241,23 @@ class HumanOperator:
         self.on_target = False
         hp, hr = self.hand_pose(t)
         kind = "primary" if self.reached_at is None and not self._moved_in_phase else "corrective"
+        # the goal: the hand moved by the seen error. Coupled to the robot hand (kinesthetic), the
+        # operator's hand is never further ahead of it than she would push a resisting robot hand
+        # (no wind-up of corrections against a blocked hand)
+        if self.senses.haptic:
+            ahead = hp - seen.tcp_pos
+            lim = 1e-3 * self.p.max_push_past_mm
+            if np.linalg.norm(ahead) > lim:
+                hp = seen.tcp_pos + ahead * (lim / np.linalg.norm(ahead))
+            w = mat_to_rotvec(hr @ np.asarray(seen.tcp_rot).T)
+            lim_r = np.radians(self.p.max_push_past_deg)
+            if np.linalg.norm(w) > lim_r:
+                hr = rotvec_to_mat(w * (lim_r / np.linalg.norm(w))) @ np.asarray(seen.tcp_rot)
+        goal, goal_rot = hp + e, rotvec_to_mat(er) @ hr
         # with an object in hand the operator keeps to the task's transport speed (careful carrying
         # is part of the task instruction); free moves only to the human limits
         care = ph.speed if self.held and ph.speed > 0 else None
-        self.sub = self.motor.plan(t, hp, hr, hp + e, rotvec_to_mat(er) @ hr, 2 * ph.tol, 2 * self.rot_tol, kind,
+        self.sub = self.motor.plan(t, *self.hand_pose(t), goal, goal_rot, 2 * ph.tol, 2 * self.rot_tol, kind,
                                    mean_speed=care)
         self._moved_in_phase = True
         self.state.submovements += 1

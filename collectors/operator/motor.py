@@ -175,7 +175,7 @@ class MotorSystem:
         mt = max(mt, fitts_time(angle, rot_width, p.fitts_a_ms, p.fitts_b_ms_per_bit))
         mt = max(mt, self.profile.peak_velocity * amplitude / p.peak_hand_speed,
                  self.profile.peak_velocity * angle / p.peak_wrist_speed)
-        return max(mt, 0.02)
+        return max(mt, 1e-3 * p.min_movement_ms)
 
     def plan(self, t0: float, p_now, R_now, p_goal, R_goal, width: float, rot_width: float,
              kind: str = "primary", mean_speed: float | None = None) -> Submovement:

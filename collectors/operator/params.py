@@ -67,6 +67,8 @@ class OperatorParams:
                                               "Westling, Exp Brain Res 66:141 (1987); delay of every felt force")
     fitts_a_ms: float = _p(12.8, "ms", "[R] Fitts' law (Shannon form) intercept: MacKenzie, HCI 7:91 (1992)")
     fitts_b_ms_per_bit: float = _p(94.7, "ms/bit", "[R] Fitts' law slope: MacKenzie, HCI 7:91 (1992)")
+    min_movement_ms: float = _p(150.0, "ms", "[EST] 100-200 ms: the shortest voluntary (corrective) submovement; "
+                                             "Fitts' intercept alone would allow near-instant jerks")
     endpoint_sd_per_width: float = _p(1 / 4.133, "1", "endpoint sd per effective target width, W_e = 4.133 sd "
                                                       "(MacKenzie 1992): with the Fitts movement time this makes "
                                                       "the endpoint noise signal dependent (sd ~ amplitude at a "
@@ -84,9 +86,20 @@ class OperatorParams:
     visual_hold_integration_ms: float = _p(400.0, "ms", "[EST] 300-500 ms: while holding still the operator judges "
                                                         "where the robot hand is from what she saw since it stopped, "
                                                         "up to this long (not from its jitter)")
+    max_push_past_mm: float = _p(20.0, "mm", "[EST] 10-30 mm: kinesthetic: how far ahead of the robot hand her "
+                                             "corrections take the operator's hand (her grip and arm stretch at "
+                                             "~10 N); beyond it she no longer adds corrections")
+    max_push_past_deg: float = _p(10.0, "deg", "[EST] 5-15 deg: the same for orientation")
     rot_tol_deg: float = _p(4.5, "deg", "[EST] 3-6 deg: orientation error a person accepts as on target")
     finger_close_time_s: float = _p(0.5, "s", "[EST] 0.3-0.7 s: closing the hand from open to the pinch, the "
                                               "grasp component of a reach (Jeannerod 1984)")
+    finger_approach_tau_ms: float = _p(100.0, "ms", "[EST] 50-150 ms: fingers slow down into their planned closure, "
+                                                    "the speed falling with the remaining distance over this time "
+                                                    "constant (the decelerating end of the grasp component, "
+                                                    "Jeannerod 1984)")
+    collision_detect_n: float = _p(1.0, "N", "[EST] 0.5-2 N: an unexpected contact force on the robot hand, felt "
+                                             "through the hand-over-hand grip (reflex latency), at which a "
+                                             "kinesthetic teacher stops pushing and looks again")
     touch_force_n: float = _p(0.2, "N", "[EST] 0.1-0.3 N: fingertip normal force felt (kinesthetic) or seen "
                                         "(video: a visible touch) as contact")
     grip_force_time_constant_ms: float = _p(100.0, "ms", "[EST] 70-130 ms: time constant of the felt-force loop; the "

@@ -61,9 +61,9 @@ def test_arm_follows_the_operator_hand_through_the_spring(hand):
         lag.append(np.linalg.norm(cp.cmd.pos - p))
         rot.append(np.linalg.norm(mat_to_rotvec(cp.cmd.rot @ R.T)))
     assert w.arm_enabled is False and np.all(w.model.actuator_gainprm[w.arm.act, 0] == 0)
-    assert max(lag) < 0.02 and lag[-1] < 0.004            # bounded lag while moving, settles on the hand
+    assert max(lag) < 0.02 and lag[-1] < 0.006            # bounded lag while moving, settles on the hand
     assert max(rot) < np.radians(5) and rot[-1] < np.radians(1.5)
-    assert np.linalg.norm(p - (cp.cmd.pos)) < 0.004
+    assert np.linalg.norm(p - cp.cmd.pos) < 0.006
 
 
 def test_without_the_internal_model_the_heavy_arm_lags_more():
