@@ -28,6 +28,7 @@ def run(args) -> int:
 
     from benchmark.dataset import EpisodeStore
     from benchmark.preprocess import make_inpainter, make_segmenter, preprocess_episode
+    from benchmark.preprocess.base import ArrayContext, ContextError
     from benchmark.preprocess.quality import aggregate_episodes, evaluate_episode
 
     src = EpisodeStore.open(args.dataset)
@@ -39,26 +40,34 @@ def run(args) -> int:
     results = []
 
     def transform(ep):
-        ctx = None
         if has_state:
             from collectors.recording import SimReplayContext
 
             ctx = SimReplayContext(ep, seed=int(ep.meta.get("seed", 0)))
+        else:   # recorded masks still serve the oracle segmenter; `replay` will say what is missing
+            masks = {v: ep.data[f"operator_mask_{v}"] for v in VIEWS if f"operator_mask_{v}" in ep.data}
+            ctx = ArrayContext(operator_masks=masks or None, seed=int(ep.meta.get("seed", 0)), views=VIEWS)
         frames = {v: ep.data[f"{v}_rgb"] for v in VIEWS}
         filled, masks = preprocess_episode(frames, seg, inp, ctx)
-        if ctx is not None and not args.no_quality:
+        if has_state and not args.no_quality:
             clean = {v: ctx.render_clean(v) for v in VIEWS}
             oracle = {v: ctx.operator_mask(v) for v in VIEWS}
             results.append(evaluate_episode(frames, clean, masks, oracle, filled))
         for v in VIEWS:
             ep.data[f"{v}_rgb_inpainted"] = np.ascontiguousarray(filled[v])
+        if has_state:
+            ctx.close()
         bar.update(1)
         return ep
 
     bar = tqdm(total=len(src), desc="preprocess", file=sys.stderr, disable=not sys.stderr.isatty())
-    src.copy_to(args.out, transform=transform,
-                extra_meta={"preprocess": {"segmenter": args.segmenter, "inpainter": args.inpainter, **seg_kw}})
-    bar.close()
+    try:
+        src.copy_to(args.out, transform=transform,
+                    extra_meta={"preprocess": {"segmenter": args.segmenter, "inpainter": args.inpainter, **seg_kw}})
+    except ContextError as exc:   # e.g. replay asked of a store without simulator states
+        raise ValueError(f"{args.inpainter}/{args.segmenter} cannot run on {args.dataset}: {exc}") from exc
+    finally:
+        bar.close()
     frames = int(sum(ep_len for ep_len in src.episode_lengths()))
     out = {"frames": frames, "episodes": len(src), "out": args.out}
     if results:

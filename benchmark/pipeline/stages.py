@@ -71,6 +71,7 @@ def preprocess(params: dict, inputs: dict, work: Path) -> dict:
             if ep.data.get("operator_mask_front") is not None and ep.data["operator_mask_front"].any():
                 ctx = SimReplayContext(ep, seed=int(ep.meta["seed"]))
                 filled, _ = preprocess_episode(frames, seg, inp, ctx)
+                ctx.close()
             else:
                 filled = frames
             for v in frames:
@@ -111,6 +112,7 @@ def quality(params: dict, inputs: dict, work: Path) -> dict:
                     masks[v] = seg.segment(frames[v], ctx, view=v)
                     filled[v] = inp.inpaint(frames[v], masks[v], ctx, view=v)
                 results.append(evaluate_episode(frames, clean, masks, oracle, filled))
+                ctx.close()
             agg = aggregate_episodes(results)
             for v in ("front", "wrist"):
                 rows.append({"task": params["task"], "segmenter": seg_name, "inpainter": inp_name, "view": v,
