@@ -141,6 +141,7 @@ PROBES["inpainters"] = _optional("benchmark.preprocess.perf", "perf_inpainters")
 PROBES["retargeting"] = _optional("retargeting.perf", "perf_retargeting")
 PROBES["policy"] = _optional("policies.perf", "perf_policy")
 PROBES["collection"] = _optional("collectors.perf", "perf_collection")
+PROBES["executors"] = _optional("benchmark.pipeline.perf", "perf_executors")
 
 
 def run_probes(names: list[str] | None = None, log=print) -> dict:
