@@ -41,7 +41,7 @@ class Plan:
 def _collect(plan: Plan, task, hand, collector, n, operator=None, tags=None) -> list[str]:
     p = plan.profile
     ids = []
-    op = dict(operator or {})
+    op = {**p.operator, **(operator or {})}
     op_id = ",".join(f"{k}={v}" for k, v in sorted(op.items()))
     for seeds in _blocks(n, p.attempts_per_job, p.collect_seed0):
         jid = f"collect/{task}/{hand}/{collector}/{op_id or 'default'}/{seeds[0]}-{seeds[-1]}"

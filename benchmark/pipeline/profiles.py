@@ -72,6 +72,9 @@ class Profile:
     trials_per_job: int = 5                            # evaluation trials per job
     eval_seed0: int = 10_000                           # evaluation seeds, paired across variants
     collect_seed0: int = 0
+    #: operator parameter overrides applied to every collection job of the profile (the smoke
+    #: profile caps an attempt's length so that CI stays short; quick and paper keep the defaults)
+    operator: dict = field(default_factory=dict)
 
     def demos_for(self, task: str) -> int:
         return int(self.demos_by_task.get(task, self.demos))
@@ -102,7 +105,8 @@ PROFILES.register("smoke", Profile(
     policy_tasks=("bottle_picking",), demos=2, eval_trials=1, eval_max_s=3.0,
     tvk_tasks=("bottle_picking",), sweep=SweepSpec(attempts=1, values=(0, 400)),
     height=32, width=48, policy_preset="tiny", policy_overrides={"image_shape": (32, 48)},
-    train_epochs=None, train_steps=2, quality_episodes=1, attempts_per_job=2, trials_per_job=1))
+    train_epochs=None, train_steps=2, quality_episodes=1, attempts_per_job=2, trials_per_job=1,
+    operator={"operator.give_up_s": 20.0}))
 
 
 def get_profile(name: str) -> Profile:
