@@ -43,29 +43,30 @@ def _oracle_actions(task: str, hand: str = "xhand", seed: int = 0):
 
 @probe("env_step")
 def env_step_vs_mj_step(tasks: tuple[str, ...] | None = None) -> dict:
-    """Env step without rendering vs the bare mj_step calls it makes (same states, same ctrl)."""
+    """Env step without rendering vs the bare mj_step calls it makes: each env step is followed
+    at once by the same 50 physics steps from the same state and controls on a second MjData, so
+    both see the same machine load."""
     from benchmark.tasks import TASKS
 
+    spec = mujoco.mjtState.mjSTATE_INTEGRATION   # incl. warm start, so the solver does the same work
     out = {}
     for task in tasks or TASKS.names():
         env, res = _oracle_actions(task)
         w = env.world
         env.reset(seed=0)
-        q0, v0 = w.data.qpos.copy(), w.data.qvel.copy()
-        ctrls = []
-        t_env = []
+        m = w.model
+        d2 = mujoco.MjData(m)
+        state = np.empty(mujoco.mj_stateSize(m, spec))
+        t_env, t_bare = [], []
         for a in res.actions:
+            mujoco.mj_getState(m, w.data, state, spec)
             t = time.perf_counter()
-            env.world.step(a)
+            w.step(a)
             t_env.append(time.perf_counter() - t)
-            ctrls.append(w.data.ctrl.copy())
-        d = mujoco.MjData(w.model)
-        d.qpos[:], d.qvel[:] = q0, v0
-        t_bare = []
-        for c in ctrls:
-            d.ctrl[:] = c
+            mujoco.mj_setState(m, d2, state, spec)
+            d2.ctrl[:] = w.data.ctrl
             t = time.perf_counter()
-            mujoco.mj_step(w.model, d, nstep=w.n_substeps)
+            mujoco.mj_step(m, d2, nstep=w.n_substeps)
             t_bare.append(time.perf_counter() - t)
         env_ms, bare_ms = 1e3 * np.median(t_env), 1e3 * np.median(t_bare)
         out[task] = {"env_step_ms": env_ms, "mj_step_ms": bare_ms, "ratio": env_ms / bare_ms,
