@@ -32,14 +32,21 @@ def command_to_action(env, cmd) -> np.ndarray:
     return np.concatenate([cmd.pos, arm.pose_to_vec(cmd.pos, cmd.rot)[3:], cmd.hand, cmd.forces])
 
 
-def run_oracle(env, seed: int, cfg: RunnerConfig | None = None, recorder=None) -> OracleResult:
+def run_oracle(env, seed: int, cfg: RunnerConfig | None = None, recorder=None, scene_edit=None,
+               override=None) -> OracleResult:
     """One oracle episode on a :class:`benchmark.env.KinedexEnv`. ``recorder(obs, action, info)``
-    is called after each step (e.g. to write video frames)."""
+    is called after each step (e.g. to write video frames). Test hooks: ``scene_edit(scene)``
+    edits the planning scene in place; ``override(phase_name, phase_time, action) -> action``
+    replaces the action of every step (``phase_name`` is ``"end"`` after the last phase)."""
     obs, info = env.reset(seed=seed)
     w = env.world
     scene = env.task.perceive(w.model, w.data)
+    if scene_edit is not None:
+        scene_edit(scene)
     p, r = w.arm.ee_pose(w.data)
-    runner = SkillRunner(env.task.skill(scene, w.hand), w.hand, p, r, cfg)
+    skill = env.task.skill(scene, w.hand)
+    names = [ph.name for ph in skill.phases]
+    runner = SkillRunner(skill, w.hand, p, r, cfg)
     actions, hand, forces, phases = [], [], [], []
     status = "running"
     steps = 0
@@ -48,6 +55,8 @@ def run_oracle(env, seed: int, cfg: RunnerConfig | None = None, recorder=None) -
         p, r = w.arm.ee_pose(w.data)
         cmd = runner.step(scene, p, r, obs["fingertip_force"][:, 0])
         action = command_to_action(env, cmd)
+        if override is not None:
+            action = override(names[cmd.phase] if cmd.phase >= 0 else "end", runner.phase_time, action)
         obs, _, terminated, truncated, info = env.step(action)
         steps += 1
         actions.append(action)

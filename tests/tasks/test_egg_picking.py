@@ -7,8 +7,7 @@ import pytest
 
 import benchmark.env as E
 from benchmark.sim.geometry import axis_angle_mat, mat_to_quat
-from collectors.oracle import command_to_action, run_oracle
-from collectors.runner import SkillRunner
+from collectors.oracle import run_oracle
 
 
 @pytest.fixture(scope="module")
@@ -19,27 +18,8 @@ def env():
 
 
 def run_skill(env, seed, override=None, scene_edit=None):
-    """The oracle loop with hooks: ``scene_edit(scene)`` on the planning scene, ``override(phase
-    name, phase time, action) -> action`` on every step. Returns the final status."""
-    obs, info = env.reset(seed=seed)
-    w = env.world
-    scene = env.task.perceive(w.model, w.data)
-    if scene_edit:
-        scene_edit(scene)
-    p, r = w.arm.ee_pose(w.data)
-    skill = env.task.skill(scene, w.hand)
-    runner = SkillRunner(skill, w.hand, p, r)
-    names = [ph.name for ph in skill.phases]
-    while True:
-        scene = env.task.perceive(w.model, w.data)
-        p, r = w.arm.ee_pose(w.data)
-        cmd = runner.step(scene, p, r, obs["fingertip_force"][:, 0])
-        a = command_to_action(env, cmd)
-        if override:
-            a = override(names[cmd.phase] if cmd.phase >= 0 else "end", runner.phase_time, a)
-        obs, _, terminated, truncated, info = env.step(a)
-        if terminated or truncated:
-            return info["status"]
+    """The oracle loop with the test hooks of :func:`collectors.oracle.run_oracle`; the final status."""
+    return run_oracle(env, seed, scene_edit=scene_edit, override=override).status
 
 
 def _press_egg_on_table(env, force, steps=300):
