@@ -70,3 +70,23 @@ def run_oracle(env, seed: int, cfg: RunnerConfig | None = None, recorder=None, s
             break
     return OracleResult(status == "success", status, steps / POLICY_HZ, steps, np.array(actions),
                         np.array(hand), np.array(forces), np.array(phases))
+
+
+def replay_measured_positions(env, seed: int, result: OracleResult) -> tuple[str, np.ndarray]:
+    """The force-matters check: re-run ``result``'s actions with the hand targets replaced by
+    the joint positions it *measured* and the force targets zeroed (what a position replay of
+    kinesthetic data does); after the recording ends its last action is held until the episode
+    ends. Returns the final status and the fingertip normal forces of every step (T', 5)."""
+    n = env.hand.n_act
+    env.reset(seed=seed)
+    forces, t = [], 0
+    while True:
+        i = min(t, len(result.actions) - 1)
+        a = result.actions[i].copy()
+        a[6:6 + n] = result.measured_hand[i]
+        a[-5:] = 0.0
+        obs, _, terminated, truncated, info = env.step(a)
+        forces.append(obs["fingertip_force"][:, 0].copy())
+        t += 1
+        if terminated or truncated:
+            return info["status"], np.array(forces)

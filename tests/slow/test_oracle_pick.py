@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 import benchmark.env as E
-from collectors.oracle import run_oracle
+from collectors.oracle import replay_measured_positions, run_oracle
 
 SEEDS = range(20)
 CASES = [("bottle_picking", "xhand"), ("bottle_picking", "inspire"), ("cup_picking", "xhand"),
@@ -49,25 +49,6 @@ def test_oracle_succeeds_on_18_of_20_seeds(task, hand):
     assert sim / wall > 5.0          # >= 10x on an idle core; margin for a busy machine
 
 
-def replay_positions(env, seed, r):
-    """Re-run the recorded actions with the hand part set to the measured joint positions and
-    the force part zeroed; after the recording ends, hold its last action until the episode
-    ends. Returns (status, fingertip normal forces (T, 5))."""
-    n = env.hand.n_act
-    env.reset(seed=seed)
-    forces, info = [], {"status": "running"}
-    t = 0
-    while True:
-        a = r.actions[min(t, len(r.actions) - 1)].copy()
-        a[6:6 + n] = r.measured_hand[min(t, len(r.actions) - 1)]
-        a[-5:] = 0.0
-        obs, _, terminated, truncated, info = env.step(a)
-        forces.append(obs["fingertip_force"][:, 0].copy())
-        t += 1
-        if terminated or truncated:
-            return info["status"], np.array(forces)
-
-
 @pytest.mark.slow
 def test_bottle_needs_force_replayed_positions_grip_less_and_fail():
     env = E.make("bottle_picking", hand="xhand", render=False)
@@ -79,7 +60,7 @@ def test_bottle_needs_force_replayed_positions_grip_less_and_fail():
         names = _phase_names(env, seed)
         hold = np.array([p >= 0 and names[p] in HOLD for p in r.phase])
         grip = r.fingertip_force[hold][:, :3].sum(1).mean()
-        status, f = replay_positions(env, seed, r)
+        status, f = replay_measured_positions(env, seed, r)
         m = min(len(f), len(hold))
         replay_grip = f[:m][hold[:m]][:, :3].sum(1).mean()
         ratios.append(replay_grip / grip)

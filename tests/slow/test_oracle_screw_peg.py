@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 import benchmark.env as E
-from collectors.oracle import run_oracle
+from collectors.oracle import replay_measured_positions, run_oracle
 
 SEEDS = range(20)
 #: cap twisting is meant for both hands; nut and peg for the xhand, the inspire runs are reported too
@@ -51,25 +51,6 @@ def _holding(env, seed) -> np.ndarray:
     return np.array([bool(np.any(np.asarray(p.grip_force) > 0)) for p in skill.phases])
 
 
-def replay_positions(env, seed, r):
-    """Re-run the recorded actions with the hand part set to the measured joint positions and
-    the force part zeroed; after the recording ends, hold its last action until the episode
-    ends. Returns (status, fingertip normal forces (T, 5))."""
-    n = env.hand.n_act
-    env.reset(seed=seed)
-    forces, t = [], 0
-    while True:
-        i = min(t, len(r.actions) - 1)
-        a = r.actions[i].copy()
-        a[6:6 + n] = r.measured_hand[i]
-        a[-5:] = 0.0
-        obs, _, terminated, truncated, info = env.step(a)
-        forces.append(obs["fingertip_force"][:, 0].copy())
-        t += 1
-        if terminated or truncated:
-            return info["status"], np.array(forces)
-
-
 @pytest.mark.slow
 def test_pegs_need_force_replayed_positions_grip_less_and_fail():
     env = E.make("peg_insertion", hand="xhand", render=False)
@@ -80,7 +61,7 @@ def test_pegs_need_force_replayed_positions_grip_less_and_fail():
             continue
         holding = _holding(env, seed)
         hold = np.array([p >= 0 and holding[p] for p in r.phase])
-        status, forces = replay_positions(env, seed, r)
+        status, forces = replay_measured_positions(env, seed, r)
         T = min(len(forces), len(hold))
         grip_oracle = r.fingertip_force[:T][hold[:T], :3].sum(1).mean()
         grip_replay = forces[:T][hold[:T], :3].sum(1).mean()

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import benchmark.env as E
-from collectors.oracle import run_oracle
+from collectors.oracle import replay_measured_positions, run_oracle
 
 SEEDS = range(20)
 CASES = [("charger_plugging", "xhand"), ("charger_plugging", "inspire"),
@@ -41,26 +41,6 @@ def oracle_sweep(task: str, hand: str):
     return _RESULTS[task, hand]
 
 
-def replay_without_force(env, r, seed: int) -> tuple[str, np.ndarray]:
-    """Replay ``r.actions`` with the hand targets set to the measured joint positions and the
-    fingertip force targets to zero; after the recording ends the last action is held until the
-    episode ends. Returns the final status and the fingertip normal forces over the recording."""
-    n = env.hand.n_act
-    obs, _ = env.reset(seed=seed)
-    forces, status, t = [], "running", 0
-    while True:
-        k = min(t, len(r.actions) - 1)
-        a = r.actions[k].copy()
-        a[6:6 + n] = r.measured_hand[k]
-        a[-5:] = 0.0
-        obs, _, term, trunc, info = env.step(a)
-        if t < len(r.actions):
-            forces.append(obs["fingertip_force"][:, 0].copy())
-        status, t = info["status"], t + 1
-        if term or trunc:
-            return status, np.array(forces)
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize("task,hand", CASES)
 def test_oracle_succeeds_on_18_of_20_seeds(task, hand):
@@ -80,7 +60,8 @@ def test_force_matters(task):
     for s, r in results.items():
         if not r.success:
             continue
-        status, f = replay_without_force(env, r, s)
+        status, f = replay_measured_positions(env, s, r)
+        f = f[:len(r.actions)]      # forces over the recording
         holding = np.any(r.actions[:len(f), -5:] > 0, axis=1)      # steps with grip-force targets
         ratios.append(f[holding].sum(1).mean() / r.fingertip_force[:len(f)][holding].sum(1).mean())
         statuses.append(status)
