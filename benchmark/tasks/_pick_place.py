@@ -24,13 +24,6 @@ FOUND, FORCE = 1, 2
 REDUCE_MINDIST, REDUCE_MAXFORCE, REDUCE_NETFORCE = 1, 2, 3
 
 
-def keep_visual_geoms(spec: mujoco.MjSpec) -> None:
-    """The robot URDF sets ``discardvisual="true"``, which would drop every geom with
-    contype = conaffinity = 0 at compile time (target markers, the water inside the bottle with
-    its mass). The URDF has collision geoms only, so keeping visual geoms changes nothing else."""
-    spec.compiler.discardvisual = False
-
-
 @dataclass
 class HandReach:
     """Where each fingertip pad is along the grasp synergy, in the tcp frame: ``pos[f, i]`` is

@@ -28,13 +28,6 @@ FRICTION_SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)
 TOUCH_N = 0.4     # N, the runner's contact threshold (``RunnerConfig.touch_force``)
 
 
-def keep_visual_geoms(spec: mujoco.MjSpec) -> None:
-    """The robot URDF sets ``discardvisual="true"``, which would drop every geom with
-    contype = conaffinity = 0 at compile time (markers, hidden parts). The URDF has collision
-    geoms only, so keeping visual geoms changes nothing else."""
-    spec.compiler.discardvisual = False
-
-
 def fixture(spec: mujoco.MjSpec, name: str, pos=(0.5, 0.0, 0.0)):
     """A body fixed in the world whose pose is set at reset (a mocap body)."""
     return spec.worldbody.add_body(name=name, pos=list(pos), mocap=True)

@@ -32,7 +32,6 @@ from ._pick_place import (
     add_pair_sensor,
     cylinder_sdf,
     hand_reach,
-    keep_visual_geoms,
     pick_place_skill,
     sample_pick_place,
 )
@@ -114,7 +113,6 @@ class BottlePicking(Task):
     def build(self, spec, hand):
         p = self.params
         self.hand = hand
-        keep_visual_geoms(spec)
         b = add_object(spec, "bottle", (0.5, 0.0, TABLE_TOP))
         shell = (0.55, 0.8, 0.95, 0.45)
         m_body = p.shell_mass * 0.8

@@ -32,7 +32,6 @@ from ._pick_place import (
     add_pair_sensor,
     cone_sdf,
     hand_reach,
-    keep_visual_geoms,
     pick_place_skill,
     sample_pick_place,
 )
@@ -86,7 +85,6 @@ class CupPicking(Task):
     def build(self, spec, hand):
         p = self.params
         self.hand = hand
-        keep_visual_geoms(spec)
         cup = add_object(spec, "cup", (0.5, 0.0, TABLE_TOP))
         paper = (0.95, 0.95, 0.92, 1.0)
         fric = (p.friction, 0.005, 0.0001)

@@ -31,7 +31,6 @@ from ._pick_place import (
     add_pair_sensor,
     ellipsoid_sdf,
     hand_reach,
-    keep_visual_geoms,
     pick_place_skill,
     sample_pick_place,
 )
@@ -128,7 +127,6 @@ class EggPicking(Task):
     def build(self, spec, hand):
         p = self.params
         self.hand = hand
-        keep_visual_geoms(spec)
         for cup in ("egg_cup_start", "egg_cup_goal"):
             _add_egg_cup(spec, cup, p)
         z = TABLE_TOP + p.seat_height + p.rest_offset

@@ -39,7 +39,6 @@ from ._tools import (
     add_pair_sensor,
     dry_friction,
     fixture,
-    keep_visual_geoms,
     place_fixture,
     tcp_pose,
 )
@@ -86,7 +85,6 @@ class SyringePressing(Task):
 
     # -------------------------------------------------------------- scene
     def build(self, spec, hand):
-        keep_visual_geoms(spec)
         p = self.params
         r, Lb = p.barrel_radius, p.barrel_length
         fr = (p.friction, 0.005, 0.0001)

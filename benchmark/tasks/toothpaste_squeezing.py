@@ -58,7 +58,6 @@ from ._tools import (
     fixture,
     gentle_grasp,
     hold_closure,
-    keep_visual_geoms,
     place_fixture,
     tcp_for_object,
     tcp_pose,
@@ -104,7 +103,6 @@ class ToothpasteSqueezing(Task):
 
     # -------------------------------------------------------------- scene
     def build(self, spec, hand):
-        keep_visual_geoms(spec)
         self.hand = hand
         p = self.params
         L, t, w = p.tube_half
