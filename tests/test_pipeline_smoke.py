@@ -7,7 +7,6 @@ import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import pytest
 
@@ -55,3 +54,10 @@ def test_smoke_bench_survives_a_kill_and_reports_what_it_ran(tmp_path):
     assert stored == recomputed
     studies = {row.split(",")[0] for row in (run / "results" / "trials.csv").read_text().splitlines()[1:]}
     assert {"collection", "policy", "teleop_vs_kinesthetic", "sweep"} <= studies
+    import pandas as pd
+
+    timings = pd.read_csv(run / "results" / "job_timings.csv")
+    assert len(timings) == summary["jobs"] and timings.wall_s.notna().all(), "every job says how long it took"
+    assert (timings.wall_s >= 0).all() and timings[timings.kind == "train"].wall_s.min() > 0
+    stage_times = json.loads((run / "results" / "run_info.json").read_text())["stage_times"]
+    assert {"collect", "preprocess", "train", "eval"} <= set(stage_times)

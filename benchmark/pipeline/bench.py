@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import sys
 from pathlib import Path
 
@@ -52,6 +53,9 @@ def run_bench(profile: str = "quick", out: str | Path | None = None, workers: in
                "reused": outcome.reused, "failed": len(outcome.failed), "skipped": len(outcome.skipped),
                "wall_s": round(outcome.wall_s, 1), "results": str(res_dir),
                "report": str(paths.get("report.md", run_dir / "report" / "report.md"))}
+    info = json.loads((res_dir / "run_info.json").read_text())
+    for kind, st in info.get("stage_times", {}).items():
+        log(f"  {kind:<10} {st['jobs']:>4} jobs {st['sum_wall_s']:>8.1f} s of job time, median {st['median_wall_s']} s")
     for jid, err in list(outcome.failed.items())[:5]:
         log(f"FAILED {jid}: {err.splitlines()[0]}")
     return summary

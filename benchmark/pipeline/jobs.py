@@ -23,7 +23,9 @@ import importlib.util
 import json
 import os
 import shutil
+import socket
 import sys
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -162,11 +164,13 @@ class JobStore:
     def result(self, job: Job) -> dict:
         return json.loads((self.out_dir(job) / "result.json").read_text())
 
-    def commit(self, job: Job, result: dict) -> None:
+    def commit(self, job: Job, result: dict, timing: dict | None = None) -> None:
+        """Move the finished work folder into place atomically. ``timing`` (wall_s, cpu_s, started,
+        finished, host) is stored beside the result, not in it: results stay executor-independent."""
         work = self.work_dir(job)
         tmp = work / "result.json.tmp"
         tmp.write_text(json.dumps({"job": job.id, "kind": job.kind, "key": job.key, "params": job.params,
-                                   "result": result}, indent=1, default=_json_default))
+                                   "result": result, "timing": timing or {}}, indent=1, default=_json_default))
         os.replace(tmp, work / "result.json")
         final = self.out_dir(job)
         if final.exists():  # a concurrent duplicate finished first: keep it
@@ -196,6 +200,10 @@ def run_job(run_dir: str, job: Job, inputs: dict[str, dict], source: tuple[str, 
     fn = load_stage(job.kind, source)
     work = store.work_dir(job)
     work.mkdir(parents=True, exist_ok=True)
+    started, t0, c0 = time.time(), time.perf_counter(), time.process_time()
     result = fn(job.params, inputs, work)
-    store.commit(job, result)
+    timing = {"wall_s": round(time.perf_counter() - t0, 3), "cpu_s": round(time.process_time() - c0, 3),
+              "started": round(started, 3), "finished": round(time.time(), 3), "host": socket.gethostname(),
+              "pid": os.getpid()}
+    store.commit(job, result, timing)
     return result

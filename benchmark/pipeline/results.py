@@ -1,6 +1,7 @@
 """Turns finished jobs into the tidy results the reports read (``<run>/results/``):
 ``trials.csv`` (one row per trial), ``force_traces/``, ``inpainting_quality.csv``,
-``expected.json``, ``run_info.json``, and ``failures.json`` for jobs that did not finish."""
+``job_timings.csv`` (wall and CPU seconds per job), ``expected.json``, ``run_info.json`` (with the
+time per stage), and ``failures.json`` for jobs that did not finish."""
 
 from __future__ import annotations
 
@@ -50,6 +51,26 @@ def gather(run_dir: str | Path, jobs: list[Job], done: dict[str, dict]) -> pd.Da
     return pd.DataFrame(rows, columns=cols).drop_duplicates("trial_id")
 
 
+def job_timings(store: JobStore, jobs: list[Job], done: dict) -> pd.DataFrame:
+    """One row per finished job: where its time went (``wall_s``, ``cpu_s``) and when it ran."""
+    rows = []
+    for j in jobs:
+        if j.id in done and store.is_done(j):
+            t = store.result(j).get("timing") or {}
+            rows.append({"job": j.id, "kind": j.kind, "wall_s": t.get("wall_s"), "cpu_s": t.get("cpu_s"),
+                         "started": t.get("started"), "finished": t.get("finished"), "host": t.get("host", "")})
+    return pd.DataFrame(rows, columns=["job", "kind", "wall_s", "cpu_s", "started", "finished", "host"])
+
+
+def stage_time_summary(timings: pd.DataFrame) -> dict:
+    """Per stage kind: jobs, summed and median job wall time (s)."""
+    out = {}
+    for kind, g in timings.dropna(subset=["wall_s"]).groupby("kind"):
+        out[kind] = {"jobs": int(len(g)), "sum_wall_s": round(float(g.wall_s.sum()), 1),
+                     "median_wall_s": round(float(g.wall_s.median()), 2)}
+    return out
+
+
 def write_results(run_dir: str | Path, profile, plan, outcome) -> Path:
     run = Path(run_dir)
     res = run / "results"
@@ -69,9 +90,12 @@ def write_results(run_dir: str | Path, profile, plan, outcome) -> Path:
                 shutil.copy(npz, tmp / "force_traces" / f"{r['task']}__{r['variant']}__{npz.stem}.npz")
     if quality:
         pd.DataFrame(quality).to_csv(tmp / "inpainting_quality.csv", index=False)
+    timings = job_timings(store, plan.jobs, outcome.done)
+    timings.to_csv(tmp / "job_timings.csv", index=False)
     (tmp / "expected.json").write_text(json.dumps(plan.expected, indent=1))
     (tmp / "failures.json").write_text(json.dumps({"failed": outcome.failed, "skipped": outcome.skipped}, indent=1))
-    (tmp / "run_info.json").write_text(json.dumps(_run_info(profile, outcome), indent=1, default=str))
+    info = {**_run_info(profile, outcome), "stage_times": stage_time_summary(timings)}
+    (tmp / "run_info.json").write_text(json.dumps(info, indent=1, default=str))
     if res.exists():
         old = run / "results.old"
         shutil.rmtree(old, ignore_errors=True)

@@ -159,7 +159,7 @@ def evaluate(params: dict, inputs: dict, work: Path) -> dict:
     import benchmark.env as E
     from policies.checkpoint import load_policy
     from policies.ensembling import TemporalEnsembler
-    from policies.rollout import run_policy_episode
+    from policies.rollout import run_policy_episodes
     from policies.variants import get_variant
 
     variant = get_variant(params["variant"])
@@ -172,18 +172,21 @@ def evaluate(params: dict, inputs: dict, work: Path) -> dict:
     ckpt = Path(_only(inputs)["dir"]) / trained["checkpoint"]
     policy = load_policy(ckpt)
     meta = policy.checkpoint_info["metadata"]
-    env = E.make(meta["task"], hand=meta["hand"], height=meta["height"], width=meta["width"],
-                 force_control=variant.force_control)
-    max_s = params.get("max_s") or env.task.params.max_duration_s
+    seeds = [int(s) for s in params["seeds"]]
+    # one environment per trial: the block's trials run in lockstep with batched policy inference
+    envs = [E.make(meta["task"], hand=meta["hand"], height=meta["height"], width=meta["width"],
+                   force_control=variant.force_control) for _ in seeds]
+    max_s = params.get("max_s") or envs[0].task.params.max_duration_s
+    runs = run_policy_episodes(envs, policy, variant, seeds, max_steps=int(round(max_s * 10)),
+                               make_ensembler=lambda: TemporalEnsembler.from_adaptation_rate(-0.01))
     (work / "traces").mkdir(exist_ok=True)
     trials = []
-    for seed in params["seeds"]:
-        r = run_policy_episode(env, policy, variant, int(seed), max_steps=int(round(max_s * 10)),
-                               ensembler=TemporalEnsembler.from_adaptation_rate(-0.01))
+    for seed, r in zip(seeds, runs):
         np.savez_compressed(work / "traces" / f"{seed}.npz", t=np.arange(len(r["sensed_force"])) / 10.0,
                             predicted=r["predicted_force"], sensed=r["sensed_force"])
-        trials.append({"seed": int(seed), "success": r["success"], "failure_reason": r["failure_reason"] or "",
+        trials.append({"seed": seed, "success": r["success"], "failure_reason": r["failure_reason"] or "",
                        "duration_s": r["steps"] / 10.0})
-    env.close()
+    for env in envs:
+        env.close()
     return {"trials": trials, "task": meta["task"], "hand": meta["hand"], "collector": meta["collector"],
             "variant": variant.name, "pid": os.getpid()}

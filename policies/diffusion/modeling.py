@@ -55,6 +55,7 @@ class DiffusionPolicy(nn.Module, Policy):
             config.num_train_timesteps, config.beta_schedule, config.clip_sample, config.clip_sample_range
         )
         self._generator: torch.Generator | None = None
+        self._generators: list[torch.Generator] = []
 
     @property
     def device(self) -> torch.device:
@@ -93,11 +94,15 @@ class DiffusionPolicy(nn.Module, Policy):
 
     # --- inference ---------------------------------------------------------------------------------
     @torch.no_grad()
-    def sample_actions(self, obs: Mapping[str, torch.Tensor], generator: torch.Generator | None = None) -> torch.Tensor:
-        """DDIM sampling: (B, To, ...) observations -> (B, Ta, A) un-normalised actions."""
+    def sample_actions(self, obs: Mapping[str, torch.Tensor], generator: torch.Generator | None = None,
+                       noise: torch.Tensor | None = None) -> torch.Tensor:
+        """DDIM sampling: (B, To, ...) observations -> (B, Ta, A) un-normalised actions, starting
+        from ``noise`` (B, Ta, A) when given, else from normal noise drawn with ``generator``."""
         cond = self.encode_obs(obs)
         b, cfg = cond.shape[0], self.config
-        x = torch.randn((b, cfg.action_horizon, cfg.action_dim), generator=generator).to(self.device)
+        if noise is None:
+            noise = torch.randn((b, cfg.action_horizon, cfg.action_dim), generator=generator)
+        x = noise.to(self.device)
         self.scheduler.set_timesteps(cfg.num_inference_steps)
         for t in self.scheduler.timesteps:
             eps = self.unet(x, torch.full((b,), int(t), device=self.device), cond)
@@ -137,3 +142,24 @@ class DiffusionPolicy(nn.Module, Policy):
 
     def predict(self, obs_history) -> np.ndarray:
         return self.predict_chunk(obs_history)
+
+    # --- batched inference over parallel episodes (see policies.rollout.run_policy_episodes) -------
+    def reset_batch(self, seeds: Sequence[int]) -> None:
+        """Start len(seeds) parallel episodes, each with its own seeded sampling noise."""
+        self._generators = [torch.Generator().manual_seed(int(s)) for s in seeds]
+
+    def predict_batch(self, obs_histories: Sequence, rows: Sequence[int]) -> np.ndarray:
+        """Histories of the episodes ``rows`` (indices into the last ``reset_batch``) -> (len(rows),
+        action_horizon, A) float32, in one network pass per denoising step."""
+        cfg = self.config
+        windows = [self.stack_history(h) for h in obs_histories]
+        obs = {k: torch.cat([w[k] for w in windows]) for k in windows[0]}
+        noise = torch.cat([torch.randn((1, cfg.action_horizon, cfg.action_dim), generator=self._generators[r])
+                           for r in rows])
+        was_training = self.training
+        self.eval()
+        try:
+            act = self.sample_actions(obs, noise=noise)
+        finally:
+            self.train(was_training)
+        return act.cpu().numpy().astype(np.float32)

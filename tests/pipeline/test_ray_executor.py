@@ -20,8 +20,14 @@ from benchmark.pipeline.ray_executor import RayBackend, RayExecutor, ray_cluster
 
 
 def _committed(run, jobs):
+    """Each job's result.json (less its timing, which differs by nature) and output file."""
     store = JobStore(run)
-    return {j.id: (store.result(j), (store.out_dir(j) / "out.txt").read_text()) for j in jobs}
+    out = {}
+    for j in jobs:
+        rec = store.result(j)
+        assert rec.pop("timing")["wall_s"] >= 0
+        out[j.id] = (rec, (store.out_dir(j) / "out.txt").read_text())
+    return out
 
 
 @pytest.fixture(scope="module")

@@ -3,6 +3,7 @@ import numpy as np
 import pytest
 
 from policies import Policy, TemporalEnsembler, Trainer, make_config, run_policy_episode
+from policies.rollout import run_policy_episodes
 
 
 class FakeHandEnv(gym.Env):
@@ -97,3 +98,38 @@ def test_trained_diffusion_policy_in_the_loop(buffer, tmp_path):
     ]  # fmt: skip
     assert runs[0]["steps"] == 3 and runs[0]["actions"].shape == (3, 23)
     assert np.allclose(runs[0]["actions"], runs[1]["actions"])  # seeded: reproducible
+
+
+def test_batched_trials_match_one_at_a_time(buffer, tmp_path):
+    """Lockstep trials with batched inference give each trial what it gets alone (own noise,
+    own end step), up to floating-point rounding of the batched network pass."""
+    arrays, ends = buffer
+    policy = Trainer(make_config("tiny"), arrays, ends, tmp_path, max_steps=1, progress=False).inference_policy
+    ends_at, seeds = [3, 6, 4], [5, 6, 7]
+    alone = [run_policy_episode(FakeHandEnv(success_at=e), policy, "full", seed=s, max_steps=10,
+                                ensembler=TemporalEnsembler()) for e, s in zip(ends_at, seeds)]
+    batched = run_policy_episodes([FakeHandEnv(success_at=e) for e in ends_at], policy, "full", seeds, max_steps=10,
+                                  make_ensembler=TemporalEnsembler)
+    assert [r["steps"] for r in batched] == ends_at and all(r["success"] for r in batched)
+    assert [r["seed"] for r in batched] == seeds
+    for a, b in zip(alone, batched):
+        assert np.allclose(a["actions"], b["actions"], atol=1e-4)
+    assert not np.allclose(batched[0]["actions"][:3], batched[1]["actions"][:3], atol=1e-3)  # own noise per seed
+
+
+def test_batched_rollout_falls_back_for_policies_without_batching():
+    policy = RampPolicy()
+    out = run_policy_episodes([FakeHandEnv(success_at=4)], policy, "no_force_control", [1, 2], max_steps=10,
+                              make_ensembler=TemporalEnsembler)
+    assert [r["steps"] for r in out] == [4, 4] and policy.seeds == [1, 2]
+    assert all(r["force_control"] is False for r in out)
+    with pytest.raises(ValueError, match="environments"):
+        run_policy_episodes([FakeHandEnv()], _Batchable(), "full", [1, 2], max_steps=1)
+
+
+class _Batchable(RampPolicy):
+    def reset_batch(self, seeds):
+        self.seeds = list(seeds)
+
+    def predict_batch(self, histories, rows):
+        return np.stack([self.predict(h) for h in histories])
