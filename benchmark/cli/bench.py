@@ -1,4 +1,4 @@
-"""kinedex-bench bench --profile P [--out DIR] [--workers N] [--executor local|ray] [--collectors a,b]"""
+"""kinedex-bench bench --profile P [--out DIR] [--workers N] [--executor local|ray] [--collectors a,b] [--only S]"""
 
 from __future__ import annotations
 
@@ -13,6 +13,8 @@ def add_arguments(p) -> None:
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: number of cores)")
     p.add_argument("--executor", default="local", help="local (default) or ray")
     p.add_argument("--address", default=None, help="Ray cluster address (auto or HOST:PORT) with --executor ray")
+    p.add_argument("--only", help="run only these stages (and their inputs), e.g. collect or collect,preprocess; "
+                                  "valid: collect, preprocess, quality, train, eval")
     p.add_argument("--collectors", help="collectors of the collection comparison, e.g. kinesthetic,teleop,myplugin")
     add_json_flag(p)
 
@@ -24,7 +26,8 @@ def run(args) -> int:
     kw = {"address": args.address} if args.executor == "ray" else {}
     ex = make_executor(args.executor, args.workers, **kw)
     summary = run_bench(args.profile, out=args.out, executor=ex,
-                        collectors=tuple(c for c in (args.collectors or "").split(",") if c))
+                        collectors=tuple(c for c in (args.collectors or "").split(",") if c),
+                        only=tuple(s for s in (args.only or "").split(",") if s))
     if args.json:
         emit_json(summary)
     else:

@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from .executors import EXECUTORS, Executor
-from .plan import build_plan
+from .plan import build_plan, restrict
 from .profiles import get_profile
 from .results import write_results
 
@@ -24,7 +24,9 @@ def make_executor(name: str = "local", workers: int | None = None, **kw) -> Exec
 
 def run_bench(profile: str = "quick", out: str | Path | None = None, workers: int | None = None,
               executor: str | Executor = "local", collectors: tuple[str, ...] = (), progress: bool | None = None,
-              log=lambda m: print(m, file=sys.stderr), **profile_overrides) -> dict:
+              log=lambda m: print(m, file=sys.stderr), only: tuple[str, ...] = (), **profile_overrides) -> dict:
+    """Run the profile's plan (or, with ``only``, the jobs of those stages and their inputs) and
+    build the report from whatever has finished."""
     prof = get_profile(profile)
     if profile_overrides:
         prof = prof.replace(**profile_overrides)
@@ -41,6 +43,8 @@ def run_bench(profile: str = "quick", out: str | Path | None = None, workers: in
     run_dir = Path(out or f"runs/{prof.name}")
     run_dir.mkdir(parents=True, exist_ok=True)
     plan = build_plan(prof)
+    if only:
+        plan = restrict(plan, only)
     ex = executor if isinstance(executor, Executor) else make_executor(executor, workers)
     log(f"kinedex-bench: profile {prof.name}, {len(plan.jobs)} jobs, run dir {run_dir}, "
         f"executor {ex.name} ({getattr(ex, 'workers', '?')} workers)")

@@ -127,3 +127,24 @@ def build_plan(profile: Profile, extra_collectors: tuple[str, ...] = ()) -> Plan
         }
     }
     return plan
+
+
+STAGE_KINDS = ("collect", "preprocess", "quality", "train", "eval")
+
+
+def restrict(plan: Plan, kinds) -> Plan:
+    """The part of ``plan`` that produces the jobs of the given stage kinds: those jobs and
+    everything they depend on (``--only train`` collects and preprocesses too, but evaluates nothing).
+    Keys are unchanged, so the restricted run shares its outputs with the full one."""
+    kinds = set(kinds)
+    if not kinds <= set(STAGE_KINDS):
+        raise ValueError(f"unknown stage(s) {sorted(kinds - set(STAGE_KINDS))}; valid stages: {', '.join(STAGE_KINDS)}")
+    by_id = {j.id: j for j in plan.jobs}
+    keep: set[str] = set()
+    todo = [j.id for j in plan.jobs if j.kind in kinds]
+    while todo:
+        jid = todo.pop()
+        if jid not in keep:
+            keep.add(jid)
+            todo.extend(by_id[jid].deps)
+    return Plan(plan.profile, [j for j in plan.jobs if j.id in keep], plan.expected)

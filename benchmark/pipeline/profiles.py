@@ -92,13 +92,16 @@ PROFILES.register("paper", Profile(
     name="paper", demos_by_task={"toothpaste_squeezing": 150, "syringe_pressing": 150},
     sweep=SweepSpec(attempts=20, values=(0, 50, 100, 200, 400))))
 
+# quick: sized so that the whole run fits well under an hour on 2 cores (measured: README). Its
+# collection attempts equal its demos, so the teleop-vs-kinesthetic study trains on the collection
+# comparison's own attempts instead of collecting again.
 PROFILES.register("quick", Profile(
-    name="quick", collection_attempts=5, demos=8, eval_trials=5, eval_max_s=20.0,
+    name="quick", collection_attempts=6, demos=6, eval_trials=5, eval_max_s=20.0,
     height=48, width=64, policy_preset="quick",
     policy_overrides={"image_shape": (48, 64), "down_dims": (32, 64, 128), "batch_size": 32,
-                      "warmup_steps": 50},
-    train_epochs=None, train_steps=300, quality_episodes=2,
-    sweep=SweepSpec(attempts=3, values=(0, 200, 400)), attempts_per_job=4, trials_per_job=5))
+                      "warmup_steps": 30},
+    train_epochs=None, train_steps=150, quality_episodes=2,
+    sweep=SweepSpec(attempts=3, values=(0, 200, 400)), attempts_per_job=3, trials_per_job=5))
 
 PROFILES.register("smoke", Profile(
     name="smoke", collection_tasks=("bottle_picking",), collection_attempts=2,

@@ -1,0 +1,44 @@
+"""The job graph a profile produces: coverage of every task / collector / variant, shared work
+done once, and ``--only`` restricting it to a stage and its inputs."""
+
+import pytest
+
+from benchmark.pipeline.plan import STAGE_KINDS, build_plan, restrict
+from benchmark.pipeline.profiles import NINE_TASKS, VARIANTS, get_profile
+
+
+def _ids(plan, kind):
+    return [j.id for j in plan.jobs if j.kind == kind]
+
+
+def test_quick_plan_covers_every_task_collector_and_variant():
+    plan = build_plan(get_profile("quick"))
+    evals = _ids(plan, "eval")
+    for task in NINE_TASKS:
+        for v in VARIANTS:
+            assert any(f"/policy/{task}/xhand/kinesthetic/{v}/" in e for e in evals), (task, v)
+    collects = _ids(plan, "collect")
+    for c in ("kinesthetic", "teleop"):
+        assert any(f"/inspire/{c}/" in j for j in collects)
+    assert len({j.key for j in plan.jobs}) == len(plan.jobs), "one key per job"
+    # no_force_control reuses full's checkpoint: three trainings per policy-study task
+    assert sum(f"/{NINE_TASKS[0]}/xhand/" in t for t in _ids(plan, "train")) == 3
+
+
+def test_quick_teleop_vs_kinesthetic_trains_on_the_collection_comparison_attempts():
+    p = get_profile("quick")
+    plan = build_plan(p)
+    tvk_demos = [j for j in plan.jobs if j.kind == "collect" and "/inspire/" in j.id
+                 and any(t.get("study") == "demos" for t in [j.tags, *j.tags.get("also", [])])]
+    assert tvk_demos and all(j.tags.get("study") == "collection" for j in tvk_demos), "collected once, used twice"
+
+
+def test_restrict_keeps_a_stage_and_its_inputs_only():
+    plan = build_plan(get_profile("smoke"))
+    only_collect = restrict(plan, ["collect"])
+    assert {j.kind for j in only_collect.jobs} == {"collect"} and len(only_collect.jobs) == len(_ids(plan, "collect"))
+    upto_train = restrict(plan, ["train"])
+    assert {j.kind for j in upto_train.jobs} == {"collect", "preprocess", "train"}
+    assert {j.key for j in upto_train.jobs} <= {j.key for j in plan.jobs}, "same keys: outputs are shared"
+    with pytest.raises(ValueError, match="valid stages: " + ", ".join(STAGE_KINDS)):
+        restrict(plan, ["colect"])
