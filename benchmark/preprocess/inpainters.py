@@ -144,9 +144,15 @@ class TemporalInpainter(Inpainter):
        replaced by a push-pull completion of the surrounding flow.
     2. Camera motion: with ``camera_motion="auto"`` the episode is treated as a static camera when the
        median flow over unmasked pixels stays below ``static_thresh_px`` for every pair and its
-       running sum (the camera's drift) below 1 px. A
-       static camera takes each masked pixel from the temporally nearest frame in which it is
-       unmasked (zero flow; no reach limit).
+       running sum (the camera's drift) below 1 px. A static camera (the front view) estimates each
+       masked pixel as a weighted mean of its nearest unmasked observation before ``t`` and after ``t``
+       (zero flow, no reach limit; weight 1 each) and the Telea fill of frame ``t`` (weight
+       ``static_telea_weight``). On the kinesthetic renders what lies behind the operator is mostly the
+       robot, which moves with the operator's arm, so a single past or future observation is often the
+       wrong surface: the mean of two independent guesses and the smooth spatial fill has a lower
+       squared error than either. Where the two observations agree (every channel within
+       ``static_agree_levels``) the pixel showed the same surface before and after, i.e. static
+       background, and their mean is taken without Telea (``None``: always blend).
     3. Moving camera: for each frame, chains of composed flows go forward and backward (d = 1, 2, ...,
        ``max_reach``), alternating; each masked pixel takes the first neighbour sample that lies inside
        the image and is not masked in that neighbour. A sample is taken from the original neighbour
@@ -161,6 +167,8 @@ class TemporalInpainter(Inpainter):
     flow_mask_dilate_px: int = 3
     fb_check_px: float | None = 0.5
     telea_radius: float = 3.0
+    static_telea_weight: float = 2.0
+    static_agree_levels: float | None = 8.0
 
     name = "temporal"
 
@@ -228,7 +236,8 @@ class TemporalInpainter(Inpainter):
             if not static:
                 self._propagate_flow(frames, masks, fwd, bwd, out, holes)
         if len(frames) > 1 and static:
-            self._propagate_static(frames, masks, out, holes)
+            self._propagate_static(frames, masks, out, holes, self.static_telea_weight, self.telea_radius,
+                                   self.static_agree_levels)
         self.last_camera_motion_ = "static" if static else "moving"  # diagnostics
         if holes.any():
             _telea_frames(out, holes, self.telea_radius, out=out)
@@ -250,7 +259,11 @@ class TemporalInpainter(Inpainter):
         return bool(step.max() < self.static_thresh_px and drift.max() < 1.0)
 
     @staticmethod
-    def _propagate_static(frames, masks, out, holes):
+    def _propagate_static(frames, masks, out, holes, telea_weight: float = 2.0, telea_radius: float = 3.0,
+                          agree_levels: float | None = 8.0):
+        """Static camera: weighted mean of the nearest unmasked observation before and after each masked
+        pixel (weight 1 each, where they exist) and the Telea fill of its frame (``telea_weight``, 0
+        where the two observations agree within ``agree_levels``)."""
         t_n, h, w = masks.shape
         prev = np.empty((t_n, h, w), np.int32)
         nxt = np.empty((t_n, h, w), np.int32)
@@ -264,13 +277,23 @@ class TemporalInpainter(Inpainter):
             nxt[t] = last
         tt, yy, xx = np.nonzero(masks)
         p, n = prev[tt, yy, xx], nxt[tt, yy, xx]
-        big = np.iinfo(np.int32).max
-        dp = np.where(p >= 0, tt - p, big)
-        dn = np.where(n >= 0, n - tt, big)
-        src = np.where(dp <= dn, p, n)
-        ok = src >= 0
-        tt, yy, xx, src = tt[ok], yy[ok], xx[ok], src[ok]
-        out[tt, yy, xx] = frames[src, yy, xx]
+        has_p, has_n = p >= 0, n >= 0
+        wp, wn = has_p.astype(np.float32), has_n.astype(np.float32)
+        before = frames[np.maximum(p, 0), yy, xx].astype(np.float32)
+        after = frames[np.maximum(n, 0), yy, xx].astype(np.float32)
+        num = wp[:, None] * before + wn[:, None] * after
+        den = wp + wn
+        if telea_weight > 0:
+            wt = np.full(tt.size, telea_weight, np.float32)
+            if agree_levels is not None:
+                agree = has_p & has_n & (np.abs(before - after).max(axis=1) <= agree_levels)
+                wt[agree] = 0.0
+            tel = _telea_frames(frames, masks, telea_radius)[tt, yy, xx]
+            num += wt[:, None] * tel
+            den += wt
+        ok = den > 0
+        tt, yy, xx = tt[ok], yy[ok], xx[ok]
+        out[tt, yy, xx] = np.clip(np.rint(num[ok] / den[ok, None]), 0, 255).astype(np.uint8)
         holes[tt, yy, xx] = False
 
     def _propagate_flow(self, frames, masks, fwd, bwd, out, holes):

@@ -162,6 +162,79 @@ def test_temporal_beats_telea_on_masked_psnr(episode, inpainted):
         assert p_temp > p_telea + 1.0 > p_none + 1.0, v
 
 
+def _pan_with_image_fixed_occluder(seed: int = 5, pan: tuple[int, int] = (2, 1)):
+    """Wrist-camera case: the background pans, the occluder (the operator's hand) stays put in the image,
+    so no pixel under it is ever visible at the same image position: only flow can bring it back."""
+    rng = np.random.default_rng(seed)
+    bg = _background(H + pan[1] * T + 1, W + pan[0] * T + 1, rng)
+    clean = np.stack([bg[pan[1] * t:pan[1] * t + H, pan[0] * t:pan[0] * t + W] for t in range(T)])
+    m = np.zeros((H, W), np.uint8)
+    cv2.ellipse(m, (44, 34), (22, 14), 20, 0, 360, 1, -1)
+    masks = np.repeat(m.astype(bool)[None], T, axis=0)
+    frames = np.where(masks[..., None], np.array([222, 173, 140], np.uint8), clean)
+    return frames, masks, clean
+
+
+def test_temporal_recovers_a_panning_background_behind_an_image_fixed_occluder():
+    frames, masks, clean = _pan_with_image_fixed_occluder()
+    inp = make_inpainter("temporal")
+    out = inp.inpaint(frames, masks)
+    assert inp.last_camera_motion_ == "moving"
+    assert np.array_equal(out[~masks], frames[~masks])
+    p_temp, p_telea = psnr(out, clean, masks), psnr(make_inpainter("telea").inpaint(frames, masks), clean, masks)
+    print(f"pan, image-fixed occluder: masked PSNR telea {p_telea:.2f} temporal {p_temp:.2f} dB")
+    assert p_temp > p_telea + 6.0
+    # the zero-flow (static) rule cannot help here: the hole is never unmasked at the same position
+    static = make_inpainter("temporal", camera_motion="static").inpaint(frames, masks)
+    assert np.array_equal(static, make_inpainter("telea").inpaint(frames, masks))
+
+
+def test_temporal_static_camera_recovers_static_background_exactly(episode):
+    """Front view: where a pixel shows the same background before and after it is occluded, the
+    temporal inpainter returns that background (no spatial smoothing mixed in)."""
+    frames, masks, clean = episode
+    f, m, c = frames["front"], masks["front"], clean["front"]
+    seen_before = np.logical_or.accumulate(~m, axis=0)
+    seen_after = np.logical_or.accumulate(~m[::-1], axis=0)[::-1]
+    both = m & seen_before & seen_after
+    assert both.mean() > 0.3 * m.mean()
+    out = make_inpainter("temporal").inpaint(f, m)
+    assert np.array_equal(out[both], c[both])
+
+
+def test_temporal_static_camera_blends_disagreeing_observations_with_telea():
+    """One masked pixel, seen as black before and white after: the two observations disagree, so the
+    estimate is their mean blended with the frame's Telea fill (weights 1, 1, static_telea_weight)."""
+    t_n, h, w = 3, 9, 9
+    frames = np.full((t_n, h, w, 3), 100, np.uint8)
+    masks = np.zeros((t_n, h, w), bool)
+    masks[1, 3:6, 3:6] = True
+    frames[0, 3:6, 3:6] = 0
+    frames[2, 3:6, 3:6] = 250
+    frames[1, 3:6, 3:6] = (222, 173, 140)
+    tel = make_inpainter("telea").inpaint(frames, masks)[1, 4, 4].astype(float)
+    assert np.allclose(tel, 100, atol=2)  # Telea sees only the uniform surround
+    for wt in (0.0, 1.0, 2.0):
+        out = make_inpainter("temporal", camera_motion="static", static_telea_weight=wt).inpaint(frames, masks)
+        expect = (0.0 + 250.0 + wt * tel) / (2.0 + wt)
+        assert np.allclose(out[1, 4, 4], np.rint(expect), atol=1), wt
+        assert np.array_equal(out[~masks], frames[~masks])
+    # agreeing observations: their value, whatever Telea says
+    frames[2, 3:6, 3:6] = 4
+    out = make_inpainter("temporal", camera_motion="static").inpaint(frames, masks)
+    assert np.array_equal(out[1, 4, 4], (2, 2, 2))
+
+
+def test_temporal_uses_only_frames_and_masks(episode, ctx):
+    """Not privileged: the context (clean renders, simulator segmentation) changes nothing."""
+    frames, masks, _ = episode
+    inp = make_inpainter("temporal")
+    assert not inp.privileged
+    for v in ("front", "wrist"):
+        with_ctx = inp.inpaint(frames[v], masks[v], ctx, view=v)
+        assert np.array_equal(with_ctx, inp.inpaint(frames[v], masks[v]))
+
+
 def test_temporal_detects_camera_motion(episode):
     frames, masks, _ = episode
     inp = make_inpainter("temporal")
