@@ -9,7 +9,8 @@
   compressed about the camera by ``hmd_depth_scale`` (directions stay right, so the seen world is
   a scaled copy of the real one: a reach planned from a seen displacement falls short by the
   same factor), plus a depth error along the ray and a small lateral error per object. The robot
-  hand is seen through the same mapping without the per-object errors, so errors between hand and
+  hand (the tcp, and a task's ``"hand"`` scene entry) is seen through the same mapping without
+  the per-object errors, so errors between hand and
   object vanish as the hand reaches the object while open-loop moves planned from afar miss.
 * :class:`Snapshot` — one sample of what could be seen or felt at an instant (true values); the
   collectors push one every control tick (100 Hz).
@@ -109,6 +110,10 @@ class DelayBuffer:
         return self._t[max(i, 0)]
 
 
+#: the scene key under which tasks report the robot hand's tcp pose (the tool and screw tasks)
+HAND_KEY = "hand"
+
+
 class ViewModel:
     """Maps true positions to seen ones (see the module docstring). ``eye=None``: direct view."""
 
@@ -146,8 +151,14 @@ class ViewModel:
         R = axis_angle_mat((0, 0, 1), yaw) @ pose.mat
         return Pose(self.point(pose.pos + off), mat_to_quat(R))
 
+    def hand_pose(self, pose: Pose) -> Pose:
+        """The robot hand (a task's ``"hand"`` scene entry, the tcp): seen like the tcp, through
+        the view mapping but without an object's pose error."""
+        return Pose(self.point(pose.pos), np.asarray(pose.quat, dtype=float).copy())
+
     def scene(self, scene: SceneState) -> SceneState:
-        return SceneState({k: self.pose(k, v) for k, v in scene.objects.items()}, dict(scene.values))
+        return SceneState({k: self.hand_pose(v) if k == HAND_KEY else self.pose(k, v)
+                           for k, v in scene.objects.items()}, dict(scene.values))
 
 
 @dataclass
