@@ -38,8 +38,11 @@ import numpy as np
 from benchmark.sim.scene import TABLE_TOP
 
 from ._tools import (
+    HandReach,
     dry_friction,
     fixture,
+    gentle_grasp,
+    hold_closure,
     nearest_symmetric,
     place_fixture,
     plate_with_holes,
@@ -87,6 +90,7 @@ class ChargerPlugging(Task):
     # -------------------------------------------------------------- scene
     def build(self, spec, hand):
         p = self.params
+        self.hand = hand
         hx, hy, hz = p.housing_half
         s2 = p.prong_spacing / 2
         L = p.prong_length
@@ -147,6 +151,7 @@ class ChargerPlugging(Task):
         self.slots = np.array([[0, -s2, fh], [0, s2, fh]])
 
     def bind(self, model):
+        self.reach = HandReach.of(model, self.hand)
         self.cid = model.body("charger").id
         self.sock = model.body("socket").id
         self.block_q = np.array([model.jnt_qposadr[model.joint(j).id] for j in self.block_joints])
@@ -227,6 +232,16 @@ class ChargerPlugging(Task):
         heading = np.array([np.cos(yaw), np.sin(yaw), 0.0])
         grasp = ch.pos + ch.mat[:, 2] * (H - 0.015) - PINCH_AHEAD * heading + [0, 0, PINCH_BELOW]
         close = np.array([1.0, 1.0, 1.0, 0.0, 0.0])
+        hx, hy, hz = self.params.housing_half
+
+        def housing(pts):       # signed distance to the housing box (charger frame, origin at its underside)
+            q = np.abs((pts - ch.pos) @ ch.mat - [0.0, 0.0, hz]) - [hx, hy, hz]
+            return np.linalg.norm(np.maximum(q, 0.0), axis=-1) + np.minimum(np.max(q, axis=-1), 0.0)
+        # pre-shape the hand to the housing seen (the fingers slow down into the object, not into
+        # the closed pinch) and close the last bit gently: arriving at full closing speed the pads
+        # knock the 60 g part over in the dock before the felt force can stop them
+        contact = self.reach.contact_closure(grasp, rot, housing)
+        held = hold_closure(close, contact)
         hold = np.array([8.0, 4.0, 4.0, 0.0, 0.0])
         push = np.array([14.0, 7.0, 7.0, 0.0, 0.0])      # squeeze harder to push it in
 
@@ -295,7 +310,7 @@ class ChargerPlugging(Task):
         return Skill([
             Phase("approach", grasp + [0, 0, 0.08], rot, tol=0.01),
             Phase("descend", grasp, rot, tol=0.004, speed=0.12),
-            Phase("grasp", grasp, rot, closure=close, grip_force=hold, hold_s=0.6, tol=0.006),
+            *gentle_grasp(grasp, rot, held, hold, contact, hold_s=0.6, tol=0.006),
             Phase("lift", grasp + [0, 0, 0.06], rot, closure=close, grip_force=hold, speed=0.08, tol=0.01,
                   hold_s=0.2),
             Phase("carry", grasp, rot, closure=close, grip_force=hold, speed=0.15, tol=0.006,
@@ -303,8 +318,8 @@ class ChargerPlugging(Task):
             Phase("align", grasp, rot, closure=close, grip_force=hold, speed=0.04, tol=0.0015, hold_s=0.3,
                   timeout_s=6.0, update=plug_goal(0.002), done=aligned),
             Phase("seat", grasp, rot, closure=close, grip_force=hold, speed=0.02, tol=0.01,
-                  update=plug_goal(-0.0015, learn=False, spiral=True), done=seated),
+                  update=plug_goal(-0.0015, learn=False, spiral=True), done=seated, meta={"press": True}),
             Phase("insert", grasp, rot, closure=close, grip_force=push, speed=0.01, tol=0.002, hold_s=0.3,
-                  timeout_s=8.0, update=plug_goal(-L - 0.004), done=inserted),
+                  timeout_s=8.0, update=plug_goal(-L - 0.004), done=inserted, meta={"press": True}),
         ])
 
