@@ -137,6 +137,8 @@ def push_pull_fill(values: np.ndarray, weight: np.ndarray) -> np.ndarray:
 class TemporalInpainter(Inpainter):
     """Flow-guided temporal propagation (ProPainter in spirit, classical and CPU-only).
 
+    Uses only the RGB frames and the masks (never the context: that is what ``replay`` does).
+
     1. Optical flow between consecutive frames (OpenCV DIS "medium" preset, or Farneback: slower and,
        on flat-shaded renders, biased towards zero in weakly textured regions) on grey frames whose
        masked pixels were prefilled by push-pull. Inside the (dilated) masks of either frame, and
@@ -144,20 +146,22 @@ class TemporalInpainter(Inpainter):
        replaced by a push-pull completion of the surrounding flow.
     2. Camera motion: with ``camera_motion="auto"`` the episode is treated as a static camera when the
        median flow over unmasked pixels stays below ``static_thresh_px`` for every pair and its
-       running sum (the camera's drift) below 1 px. A static camera (the front view) estimates each
-       masked pixel as a weighted mean of its nearest unmasked observation before ``t`` and after ``t``
-       (zero flow, no reach limit; weight 1 each) and the Telea fill of frame ``t`` (weight
-       ``static_telea_weight``). On the kinesthetic renders what lies behind the operator is mostly the
-       robot, which moves with the operator's arm, so a single past or future observation is often the
-       wrong surface: the mean of two independent guesses and the smooth spatial fill has a lower
-       squared error than either. Where the two observations agree (every channel within
-       ``static_agree_levels``) the pixel showed the same surface before and after, i.e. static
-       background, and their mean is taken without Telea (``None``: always blend).
-    3. Moving camera: for each frame, chains of composed flows go forward and backward (d = 1, 2, ...,
-       ``max_reach``), alternating; each masked pixel takes the first neighbour sample that lies inside
-       the image and is not masked in that neighbour. A sample is taken from the original neighbour
-       frame through the composed flow, so there is one interpolation whatever the distance.
-    4. Pixels that no frame shows fall back to Telea (``telea_radius``) around the propagated ones.
+       running sum (the camera's drift) below 1 px.
+    3. Two temporal samples per masked pixel, one from the past and one from the future, each from a
+       frame in which that point is unmasked. Static camera (the front view): the nearest unmasked
+       observation of the same pixel before and after ``t`` (zero flow, no reach limit). Moving camera
+       (the wrist view): chains of composed completed flows, forward and backward (up to
+       ``max_reach`` frames each), stop at the first frame where the tracked point lies inside the
+       image and is unmasked; the sample is read from that frame through the composed flow (one
+       interpolation whatever the distance).
+    4. Combination, decided from the frames alone: where both samples exist and agree (every channel
+       within ``agree_levels``) the point showed the same surface before and after, and their mean is
+       taken. The other masked pixels are filled by Telea (``telea_radius``) around the agreed ones,
+       and where samples exist the result is the weighted mean of the samples (weight 1 each) and that
+       Telea value (``telea_weight``). On kinesthetic demonstrations what lies behind the operator is
+       mostly the robot, which moves with the operator's arm, so a lone or disagreeing sample is often
+       the wrong surface: blending two independent guesses with the smooth spatial fill lowers the
+       squared error. Pixels no frame shows are filled last, by Telea around everything filled so far.
     """
 
     flow: Literal["dis", "farneback"] = "dis"
@@ -167,8 +171,8 @@ class TemporalInpainter(Inpainter):
     flow_mask_dilate_px: int = 3
     fb_check_px: float | None = 0.5
     telea_radius: float = 3.0
-    static_telea_weight: float = 2.0
-    static_agree_levels: float | None = 8.0
+    telea_weight: float = 2.0
+    agree_levels: float | None = 8.0
 
     name = "temporal"
 
@@ -216,33 +220,6 @@ class TemporalInpainter(Inpainter):
             bwd[t] = push_pull_fill(b, good_b.astype(np.float32)) if not good_b.all() else b
         return fwd, bwd, np.asarray(medians, np.float64).reshape(-1, 2)
 
-    # ---- propagation
-
-    def _fill(self, frames, masks, ctx, view):
-        masks = np.ascontiguousarray(masks)
-        out = frames.copy()
-        if not masks.any():
-            return out
-        holes = masks.copy()
-        if self.camera_motion not in ("auto", "static", "moving"):
-            raise ValueError(
-                f"camera_motion: expected 'auto', 'static' or 'moving', got {self.camera_motion!r}"
-            )
-        static = self.camera_motion == "static"
-        if len(frames) > 1 and not static:
-            fwd, bwd, medians = self._flows(frames, masks)
-            if self.camera_motion == "auto":
-                static = self._looks_static(medians)
-            if not static:
-                self._propagate_flow(frames, masks, fwd, bwd, out, holes)
-        if len(frames) > 1 and static:
-            self._propagate_static(frames, masks, out, holes, self.static_telea_weight, self.telea_radius,
-                                   self.static_agree_levels)
-        self.last_camera_motion_ = "static" if static else "moving"  # diagnostics
-        if holes.any():
-            _telea_frames(out, holes, self.telea_radius, out=out)
-        return out
-
     def _consistent(self, f, b, gx, gy) -> np.ndarray:
         """Forward-backward check: ``|f(x) + b(x + f(x))|`` within ``fb_check_px`` (+5% of |f|)."""
         b_at = cv2.remap(b, gx + f[..., 0], gy + f[..., 1], cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
@@ -258,76 +235,120 @@ class TemporalInpainter(Inpainter):
         self.last_median_flow_px_ = float(step.max())
         return bool(step.max() < self.static_thresh_px and drift.max() < 1.0)
 
-    @staticmethod
-    def _propagate_static(frames, masks, out, holes, telea_weight: float = 2.0, telea_radius: float = 3.0,
-                          agree_levels: float | None = 8.0):
-        """Static camera: weighted mean of the nearest unmasked observation before and after each masked
-        pixel (weight 1 each, where they exist) and the Telea fill of its frame (``telea_weight``, 0
-        where the two observations agree within ``agree_levels``)."""
-        t_n, h, w = masks.shape
-        prev = np.empty((t_n, h, w), np.int32)
-        nxt = np.empty((t_n, h, w), np.int32)
-        last = np.full((h, w), -1, np.int32)
-        for t in range(t_n):
-            last = np.where(masks[t], last, t)
-            prev[t] = last
-        last = np.full((h, w), -1, np.int32)
-        for t in range(t_n - 1, -1, -1):
-            last = np.where(masks[t], last, t)
-            nxt[t] = last
-        tt, yy, xx = np.nonzero(masks)
-        p, n = prev[tt, yy, xx], nxt[tt, yy, xx]
-        has_p, has_n = p >= 0, n >= 0
-        wp, wn = has_p.astype(np.float32), has_n.astype(np.float32)
-        before = frames[np.maximum(p, 0), yy, xx].astype(np.float32)
-        after = frames[np.maximum(n, 0), yy, xx].astype(np.float32)
-        num = wp[:, None] * before + wn[:, None] * after
-        den = wp + wn
-        if telea_weight > 0:
-            wt = np.full(tt.size, telea_weight, np.float32)
-            if agree_levels is not None:
-                agree = has_p & has_n & (np.abs(before - after).max(axis=1) <= agree_levels)
-                wt[agree] = 0.0
-            tel = _telea_frames(frames, masks, telea_radius)[tt, yy, xx]
-            num += wt[:, None] * tel
-            den += wt
-        ok = den > 0
-        tt, yy, xx = tt[ok], yy[ok], xx[ok]
-        out[tt, yy, xx] = np.clip(np.rint(num[ok] / den[ok, None]), 0, 255).astype(np.uint8)
-        holes[tt, yy, xx] = False
+    # ---- filling
 
-    def _propagate_flow(self, frames, masks, fwd, bwd, out, holes):
+    def _fill(self, frames, masks, ctx, view):
+        masks = np.ascontiguousarray(masks)
+        if self.camera_motion not in ("auto", "static", "moving"):
+            raise ValueError(
+                f"camera_motion: expected 'auto', 'static' or 'moving', got {self.camera_motion!r}"
+            )
+        if not masks.any():
+            return frames.copy()
+        t_n = len(frames)
+        static = self.camera_motion == "static"
+        samples = None
+        if t_n > 1 and not static:
+            fwd, bwd, medians = self._flows(frames, masks)
+            if self.camera_motion == "auto":
+                static = self._looks_static(medians)
+            if not static:
+                samples = self._samples_flow(frames, masks, fwd, bwd)
+        if t_n > 1 and static:
+            samples = _samples_static(frames, masks)
+        self.last_camera_motion_ = "static" if static else "moving"  # diagnostics
+        if samples is None:
+            return _telea_frames(frames, masks, self.telea_radius)
+        return self._combine(frames, masks, *samples)
+
+    def _samples_flow(self, frames, masks, fwd, bwd):
+        """Per masked pixel (in ``np.nonzero(masks)`` order): the first valid sample along the backward
+        and the forward flow chain, ``(before (N,3), has_before (N,), after, has_after)``."""
         t_n = len(frames)
         rgbm = np.concatenate([frames, (masks[..., None].astype(np.uint8) * 255)], axis=-1)
         border = (0, 0, 0, 255)  # outside the image counts as masked
+        n_all = int(masks.sum())
+        vals = {sgn: np.zeros((n_all, 3), np.uint8) for sgn in (-1, +1)}
+        got = {sgn: np.zeros(n_all, bool) for sgn in (-1, +1)}
+        start = 0
         for t in range(t_n):
-            ys, xs = np.nonzero(holes[t])
+            ys, xs = np.nonzero(masks[t])
             if ys.size == 0:
                 continue
+            sl = slice(start, start + ys.size)
+            start += ys.size
             px, py = xs.astype(np.float32), ys.astype(np.float32)
-            # accumulated (composed) flow from frame t to frame t + sgn * d, per remaining pixel
-            acc = {+1: np.zeros((ys.size, 2), np.float32), -1: np.zeros((ys.size, 2), np.float32)}
-            alive = {+1: True, -1: True}
-            for d in range(1, self.max_reach + 1):
-                for sgn in (+1, -1):
+            for sgn in (-1, +1):
+                v, g = vals[sgn][sl], got[sgn][sl]
+                idx = np.arange(ys.size)
+                acc = np.zeros((ys.size, 2), np.float32)  # composed flow t -> t + sgn * d
+                for d in range(1, self.max_reach + 1):
                     s = t + sgn * d
-                    if not alive[sgn] or not (0 <= s < t_n):
-                        alive[sgn] = False
-                        continue
+                    if not (0 <= s < t_n) or idx.size == 0:
+                        break
                     f = fwd[s - 1] if sgn > 0 else bwd[s]  # flow (s - sgn) -> s
-                    a = acc[sgn]
-                    a += _sample(f, px + a[:, 0], py + a[:, 1], cv2.BORDER_REPLICATE)
-                    samp = _sample(rgbm[s], px + a[:, 0], py + a[:, 1], cv2.BORDER_CONSTANT, border)
+                    acc += _sample(f, px[idx] + acc[:, 0], py[idx] + acc[:, 1], cv2.BORDER_REPLICATE)
+                    samp = _sample(rgbm[s], px[idx] + acc[:, 0], py[idx] + acc[:, 1], cv2.BORDER_CONSTANT, border)
                     take = samp[:, 3] == 0
-                    if take.any():
-                        out[t, ys[take], xs[take]] = samp[take, :3]
-                        keep = ~take
-                        ys, xs, px, py = ys[keep], xs[keep], px[keep], py[keep]
-                        acc = {k: v[keep] for k, v in acc.items()}
-                if ys.size == 0 or not (alive[+1] or alive[-1]):
-                    break
-            holes[t] = False
-            holes[t, ys, xs] = True
+                    v[idx[take]] = samp[take, :3]
+                    g[idx[take]] = True
+                    idx, acc = idx[~take], acc[~take]
+        return vals[-1], got[-1], vals[+1], got[+1]
+
+    def _combine(self, frames, masks, before, has_b, after, has_a):
+        """Agreeing sample pairs first, then the others blended with Telea, then Telea for the rest."""
+        out = frames.copy()
+        tt, yy, xx = np.nonzero(masks)
+        before, after = before.astype(np.float32), after.astype(np.float32)
+        wb, wa = has_b.astype(np.float32), has_a.astype(np.float32)
+        n = wb + wa
+        mean = (wb[:, None] * before + wa[:, None] * after) / np.maximum(n, 1.0)[:, None]
+        agree = has_b & has_a
+        if self.agree_levels is not None:
+            agree &= np.abs(before - after).max(axis=1) <= self.agree_levels
+        else:
+            agree[:] = False
+        out[tt[agree], yy[agree], xx[agree]] = _to_uint8(mean[agree])
+        some = (n > 0) & ~agree
+        if some.any():
+            if self.telea_weight > 0:
+                rest = np.zeros_like(masks)
+                rest[tt[~agree], yy[~agree], xx[~agree]] = True
+                tel = _telea_frames(out, rest, self.telea_radius)[tt[some], yy[some], xx[some]]
+                w = np.float32(self.telea_weight)
+                val = (n[some, None] * mean[some] + w * tel.astype(np.float32)) / (n[some] + w)[:, None]
+            else:
+                val = mean[some]
+            out[tt[some], yy[some], xx[some]] = _to_uint8(val)
+        none = n == 0
+        if none.any():
+            hole = np.zeros_like(masks)
+            hole[tt[none], yy[none], xx[none]] = True
+            _telea_frames(out, hole, self.telea_radius, out=out)
+        return out
+
+
+def _to_uint8(x: np.ndarray) -> np.ndarray:
+    return np.clip(np.rint(x), 0, 255).astype(np.uint8)
+
+
+def _samples_static(frames: np.ndarray, masks: np.ndarray):
+    """Per masked pixel (in ``np.nonzero(masks)`` order): the nearest unmasked observation of the same
+    pixel before and after, ``(before (N,3), has_before (N,), after, has_after)``."""
+    t_n, h, w = masks.shape
+    prev = np.empty((t_n, h, w), np.int32)
+    nxt = np.empty((t_n, h, w), np.int32)
+    last = np.full((h, w), -1, np.int32)
+    for t in range(t_n):
+        last = np.where(masks[t], last, t)
+        prev[t] = last
+    last = np.full((h, w), -1, np.int32)
+    for t in range(t_n - 1, -1, -1):
+        last = np.where(masks[t], last, t)
+        nxt[t] = last
+    tt, yy, xx = np.nonzero(masks)
+    p, n = prev[tt, yy, xx], nxt[tt, yy, xx]
+    return frames[np.maximum(p, 0), yy, xx], p >= 0, frames[np.maximum(n, 0), yy, xx], n >= 0
 
 
 _CHUNK = 1024  # remap's maps must stay below 32767 per side: sample point lists as (n/1024, 1024)

@@ -5,7 +5,7 @@ which an arm-like capsule (~15% of the frame) sweeps over a textured background;
 pans the background by a few pixels per frame (a wrist camera, the slower path of ``temporal``),
 ``camera="static"`` keeps it still (the front camera). ``replay`` is timed with an
 :class:`~.base.ArrayContext` holding the clean frames (it then only measures the compositing).
-Targets: telea >= 100 frames/s, temporal >= 25 frames/s.
+Targets: telea >= 100 frames/s, temporal >= 25 frames/s (``perf_report`` checks both camera paths).
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ import numpy as np
 from .base import ArrayContext
 from .inpainters import INPAINTERS
 
-__all__ = ["perf_inpainters", "synthetic_occluded_episode"]
+__all__ = ["perf_inpainters", "perf_report", "synthetic_occluded_episode"]
 
 log = logging.getLogger(__name__)
 
@@ -65,11 +65,11 @@ def perf_inpainters(
     height: int = 96,
     width: int = 128,
     camera: str = "moving",
-    repeats: int = 2,
+    repeats: int = 3,
     names: list[str] | None = None,
     clock: str = "cpu",
 ) -> dict[str, float]:
-    """Frames per second of each registered inpainter (best of ``repeats``), OpenCV on one thread.
+    """Frames per second of each registered inpainter (median of ``repeats`` runs), OpenCV on one thread.
 
     ``clock="cpu"`` divides by the process CPU time (one core's work, robust to other load on a
     shared machine); ``clock="wall"`` by elapsed time. An inpainter that cannot be built with default
@@ -83,28 +83,37 @@ def perf_inpainters(
     try:
         fps: dict[str, float] = {}
         for name in names or INPAINTERS.names():
-            best = np.inf
+            times = []
             try:
                 inp = INPAINTERS.get(name)()
                 for _ in range(max(1, repeats)):
                     t0 = timer()
                     inp.inpaint(frames, masks, ctx, view="cam")
-                    best = min(best, timer() - t0)
+                    times.append(timer() - t0)
             except Exception as exc:  # a broken plugin must not hide the others' numbers
                 log.warning("perf: inpainter %r failed: %s", name, exc)
                 fps[name] = float("nan")
                 continue
-            fps[name] = n_frames / max(best, 1e-9)
+            fps[name] = n_frames / max(float(np.median(times)), 1e-9)
         return fps
     finally:
         cv2.setNumThreads(prev_threads)
 
 
+def perf_report(height: int = 96, width: int = 128, repeats: int = 3) -> dict:
+    """Both camera paths, the targets and whether each is met (the moving camera is the slower path)."""
+    res: dict = {cam: perf_inpainters(height=height, width=width, camera=cam, repeats=repeats)
+                 for cam in ("moving", "static")}
+    res["wall_moving"] = perf_inpainters(height=height, width=width, camera="moving", clock="wall", repeats=repeats)
+    res["masked_fraction"] = float(synthetic_occluded_episode(height=height, width=width)[1].mean())
+    res["targets_fps"] = dict(TARGET_FPS)
+    res["targets_met"] = {n: bool(min(res[c][n] for c in ("moving", "static")) >= f) for n, f in TARGET_FPS.items()}
+    res["size"] = f"{height}x{width}"
+    return res
+
+
 def main() -> None:
-    res: dict = {cam: perf_inpainters(camera=cam) for cam in ("moving", "static")}
-    res["wall_moving"] = perf_inpainters(camera="moving", clock="wall")
-    res["masked_fraction"] = float(synthetic_occluded_episode()[1].mean())
-    print(json.dumps(res, indent=2))
+    print(json.dumps(perf_report(), indent=2))
 
 
 if __name__ == "__main__":
