@@ -591,9 +591,13 @@ def sweep_table(trials: pd.DataFrame, expected: PlanLike = None) -> pd.DataFrame
 # --------------------------------------------------------------------------------------------
 # force tracking (from the force traces)
 # --------------------------------------------------------------------------------------------
-def force_tracking_table(traces: Sequence[ForceTrace]) -> pd.DataFrame:
-    """RMS error between predicted and sensed fingertip force per task × variant."""
-    title = "Force tracking: RMS error between predicted and sensed force (N)"
+def force_tracking_table(traces: Sequence[ForceTrace], contact_threshold: float = 0.5) -> pd.DataFrame:
+    """Per task × variant: RMS error between predicted and sensed fingertip force over every step,
+    and over the contact steps (predicted > ``contact_threshold`` N) the thumb's Pearson r (mean of
+    the per-trial r) and mean absolute error (:mod:`policies.force_tracking`)."""
+    from policies.force_tracking import aggregate_tracking, force_tracking_stats
+
+    title = "Force tracking: does the sensed force follow the predicted force?"
     if not traces:
         return status_table(title, "no force traces recorded")
     groups: dict[tuple[str, str], list[ForceTrace]] = {}
@@ -616,9 +620,19 @@ def force_tracking_table(traces: Sequence[ForceTrace]) -> pd.DataFrame:
                 "mean sensed thumb N": _fmt(
                     float(np.mean(np.abs(sensed[:, 0]))) if len(err) else math.nan, ".2f"
                 ),
+                **_contact_tracking(trs, contact_threshold, force_tracking_stats, aggregate_tracking),
             }
         )
-    return _finish(pd.DataFrame(recs), title, ["errors pooled over every time step of every trace (seed)"])
+    notes = ["RMSE pooled over every time step of every trace (seed)",
+             f"contact columns: steps where the predicted thumb force exceeds {contact_threshold:g} N; r is the mean "
+             "of the per-trial Pearson correlations (trials with a defined r / all), MAE weighted by samples"]
+    return _finish(pd.DataFrame(recs), title, notes)
+
+
+def _contact_tracking(trs, threshold, stats_fn, aggregate_fn) -> dict:
+    agg = aggregate_fn([stats_fn(tr.predicted, tr.sensed, threshold) for tr in trs])["thumb"]
+    return {"thumb r (contact)": f"{_fmt(agg['r_mean'], '.2f')} ({agg['trials_with_r']}/{agg['trials']})",
+            "thumb MAE N (contact)": _fmt(agg["mae"], ".2f"), "contact steps": str(agg["samples"])}
 
 
 # --------------------------------------------------------------------------------------------

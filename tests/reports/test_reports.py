@@ -6,6 +6,7 @@ import json
 import math
 import re
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -241,3 +242,22 @@ def test_string_sweep_values(tmp_path):
 def test_build_is_fast(built):
     run, _ = built
     assert json.loads((run / "report/summary.json").read_text())["build_seconds"] < 15
+
+
+def test_force_tracking_table_separates_tracking_from_not_tracking():
+    from reports.schema import ForceTrace
+    from reports.tables import force_tracking_table
+
+    t = np.linspace(0, 4, 41)
+    pred = np.stack([1 + np.abs(np.sin(t + i)) * 3 for i in range(5)], axis=1)
+    rng = np.random.default_rng(0)
+    traces = [ForceTrace("egg_picking", "full", s, t, pred, 0.9 * pred + rng.normal(0, 0.05, pred.shape))
+              for s in range(3)]
+    traces += [ForceTrace("egg_picking", "no_force_control", s, t, pred, np.full_like(pred, 0.4) +
+                          rng.normal(0, 0.05, pred.shape)) for s in range(3)]
+    df = force_tracking_table(traces).set_index("variant")
+    r_full = float(df.loc["full", "thumb r (contact)"].split()[0])
+    r_off = float(df.loc["no_force_control", "thumb r (contact)"].split()[0])
+    assert r_full > 0.95 and abs(r_off) < 0.5
+    assert float(df.loc["full", "thumb MAE N (contact)"]) < float(df.loc["no_force_control", "thumb MAE N (contact)"])
+    assert df.loc["full", "contact steps"] == str(3 * 41)
