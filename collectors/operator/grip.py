@@ -99,7 +99,12 @@ class ClosedLoopGrip:
         self.force_target = np.where(grip > 0, f_star, 0.0)
         c_then = self._closure_at(t)
         settled = np.zeros(5, dtype=bool)
-        force_mode = (grip > 0) & touching
+        # once a finger has touched the object it stays on the felt-force loop for as long as the
+        # phase grips: a touch that fades for a moment is felt as too little force (and answered
+        # at the loop's rate), not as an object not yet reached (answered by closing at the
+        # search speed, which on a fragile object overshoots by the speed times the latency)
+        self._contact &= grip > 0
+        force_mode = (grip > 0) & (touching | self._contact)
         rates = np.zeros(5)
         for i in np.flatnonzero(force_mode):
             if not self._contact[i]:

@@ -32,6 +32,11 @@ class OperatorParams:
     direct_pos_error_mm: float = _p(2.0, "mm", "[EST] 1-3 mm: pose error of an object seen directly at arm's length, "
                                                 "sd per axis, drawn once per look (per attempt)")
     direct_rot_error_deg: float = _p(2.0, "deg", "[EST] 1-3 deg: yaw error of an object seen directly, sd")
+    direct_relative_range_mm: float = _p(100.0, "mm", "[EST] 50-150 mm: direct view: an object this close to the "
+                                                      "robot hand is judged relative to the hand, its pose error "
+                                                      "shrinking in proportion to its distance from the hand (none "
+                                                      "in contact): the relative position of adjacent things is "
+                                                      "seen far better than where they are; 0 = off")
     video_delay_ms: float = _p(120.0, "ms", "stereo video glass-to-glass delay, 120 (88-135): Pollen Robotics "
                                              "Reachy 2 latency notes (135 ms on Quest 2); Wi-Fi streaming reports")
     command_delay_ms: float = _p(74.0, "ms", "command path hand -> robot, Pollen Robotics Reachy 2 latency notes; "

@@ -4,7 +4,9 @@
   before ``t - delay`` (the oldest one while nothing is that old). It models every latency of the
   operator: the stereo video's glass-to-glass delay, the reflex latency of felt forces.
 * :class:`ViewModel` — how seen positions differ from the truth. Direct view (the kinesthetic
-  teacher standing at the table): a small pose error per object, drawn once per look. Streamed
+  teacher standing at the table): a small pose error per object, drawn once per look, shrinking
+  for an object near the robot hand (``direct_relative_range_mm``: things next to the hand are
+  judged relative to it). Streamed
   stereo video (the VR operator): seen from the head camera, distances along the view ray are
   compressed about the camera by ``hmd_depth_scale`` (directions stay right, so the seen world is
   a scaled copy of the real one: a reach planned from a seen displacement falls short by the
@@ -118,9 +120,10 @@ class ViewModel:
     """Maps true positions to seen ones (see the module docstring). ``eye=None``: direct view."""
 
     def __init__(self, rng: np.random.Generator, pos_sd: float, rot_sd: float, eye=None,
-                 depth_scale: float = 1.0, depth_sd: float = 0.0):
+                 depth_scale: float = 1.0, depth_sd: float = 0.0, relative_range: float = 0.0):
         self.rng = rng
         self.pos_sd, self.rot_sd = float(pos_sd), float(rot_sd)
+        self.relative_range = float(relative_range)
         self.eye = None if eye is None else np.asarray(eye, dtype=float)
         self.depth_scale, self.depth_sd = float(depth_scale), float(depth_sd)
         self._bias: dict[str, tuple[np.ndarray, float]] = {}
@@ -146,8 +149,15 @@ class ViewModel:
             return p.copy()
         return self.eye + self.depth_scale * (p - self.eye)
 
-    def pose(self, key: str, pose: Pose) -> Pose:
+    def pose(self, key: str, pose: Pose, hand=None) -> Pose:
+        """The seen pose of an object. ``hand`` (the robot hand's true position), with a
+        ``relative_range``: an object nearer the hand than that is judged against the hand, its
+        error scaled by its distance over the range (a part in the hand is seen where it is in the
+        hand; a slot next to the held plug, where it is relative to the plug)."""
         off, yaw = self._object_bias(key, pose.pos)
+        if hand is not None and self.relative_range > 0:
+            k = min(1.0, float(np.linalg.norm(np.asarray(pose.pos) - np.asarray(hand))) / self.relative_range)
+            off, yaw = k * off, k * yaw
         R = axis_angle_mat((0, 0, 1), yaw) @ pose.mat
         return Pose(self.point(pose.pos + off), mat_to_quat(R))
 
@@ -156,8 +166,8 @@ class ViewModel:
         the view mapping but without an object's pose error."""
         return Pose(self.point(pose.pos), np.asarray(pose.quat, dtype=float).copy())
 
-    def scene(self, scene: SceneState) -> SceneState:
-        return SceneState({k: self.hand_pose(v) if k == HAND_KEY else self.pose(k, v)
+    def scene(self, scene: SceneState, hand=None) -> SceneState:
+        return SceneState({k: self.hand_pose(v) if k == HAND_KEY else self.pose(k, v, hand)
                            for k, v in scene.objects.items()}, dict(scene.values))
 
 
@@ -223,7 +233,7 @@ class Senses:
         else:
             pos, R = s.tcp_pos, s.tcp_rot
             speed = 0.0 if s.tcp_vel is None else float(np.linalg.norm(s.tcp_vel)) * v.depth_scale
-        return Seen(v.scene(s.scene), v.point(pos), R, normal, s.t, speed)
+        return Seen(v.scene(s.scene, s.tcp_pos), v.point(pos), R, normal, s.t, speed)
 
     def felt(self, t: float):
         if self.touch is None:
@@ -233,7 +243,8 @@ class Senses:
 
 def direct_senses(params, rng: np.random.Generator) -> Senses:
     """Kinesthetic teacher: direct view (no delay, small pose error) and touch (reflex latency)."""
-    view = ViewModel(rng, 1e-3 * params.direct_pos_error_mm, np.radians(params.direct_rot_error_deg))
+    view = ViewModel(rng, 1e-3 * params.direct_pos_error_mm, np.radians(params.direct_rot_error_deg),
+                     relative_range=1e-3 * params.direct_relative_range_mm)
     return Senses(view, 0.0, 1e-3 * params.reflex_latency_ms, 0.0, 1e-3 * params.contact_integration_ms,
                   1e-3 * params.visual_integration_ms)
 

@@ -168,3 +168,48 @@ def test_open_loop_grip_squeezes_more_the_later_contact_is_seen():
     more = OpenLoopGrip(dataclasses.replace(p, open_loop_grip_factor=4.6), tip_travel=np.full(5, 0.06),
                         loop_delay=0.2)
     assert more.overgrip_closure([3.0] * 5)[0] == pytest.approx(2 * g.overgrip_closure([3.0] * 5)[0])
+
+
+def test_closed_loop_grip_answers_a_fading_touch_at_the_force_loop_rate_not_the_search_speed():
+    """Once in contact, a felt force that drops below the touch threshold for a moment (the
+    object shifts) is too little force: the finger flexes at the loop's rate, (F* - F) / (K tau),
+    not at the free search speed that would run it into a fragile object."""
+    p = OperatorParams()
+    grip = ClosedLoopGrip(p)
+    target, force = np.array([1, 1, 0, 0, 0.0]), np.array([0.5, 0.5, 0, 0, 0])
+    grip.reset(np.array([0.5, 0.5, 0, 0, 0]))
+    on = np.array([0.5, 0.5, 0, 0, 0.0])
+    for k in range(20):                                      # in contact, at the target
+        grip.step(0.01 * k, 0.01, target, force, on, np.zeros(5))
+    c0 = grip.c.copy()
+    faded = np.array([0.1, 0.1, 0, 0, 0.0])                  # below touch_force_n
+    for k in range(20, 30):
+        grip.step(0.01 * k, 0.01, target, force, faded, np.zeros(5))
+    rate = (grip.c[:2] - c0[:2]) / 0.1
+    loop_rate = (0.5 - 0.1) / (p.grip_stiffness_prior_n * 1e-3 * p.grip_force_time_constant_ms)
+    assert np.all(rate <= 1.05 * loop_rate)
+    assert np.all(rate < 0.5 * 0.1 / (1e-3 * p.finger_approach_tau_ms))     # the search speed
+    # a new grip (phase without a grip force in between) searches again
+    grip.step(0.31, 0.01, target, np.zeros(5), np.zeros(5), np.zeros(5))
+    c1 = grip.c.copy()
+    for k in range(32, 42):
+        grip.step(0.01 * k, 0.01, np.array([2, 2, 0, 0, 0.0]), force, np.zeros(5), np.zeros(5))
+    assert np.all((grip.c[:2] - c1[:2]) / 0.1 > 2 * loop_rate)
+
+
+def test_direct_view_errors_shrink_near_the_hand_and_the_hand_entry_is_seen_without_error():
+    rng = np.random.default_rng(0)
+    from benchmark.tasks import Pose, SceneState
+    v = ViewModel(rng, 0.002, np.radians(2.0), relative_range=0.1)
+    q = np.array([1.0, 0, 0, 0])
+    scene = SceneState({"far": Pose(np.array([0.5, 0.2, 0.0]), q), "near": Pose(np.array([0.5, 0.0, 0.01]), q),
+                        "hand": Pose(np.array([0.5, 0.0, 0.0]), q)})
+    seen = v.scene(scene, hand=np.array([0.5, 0.0, 0.0]))
+    far = np.linalg.norm(seen.objects["far"].pos - scene.objects["far"].pos)
+    near = np.linalg.norm(seen.objects["near"].pos - scene.objects["near"].pos)
+    assert far == pytest.approx(np.linalg.norm(v._bias["far"][0]))              # 0.2 m away: the full error
+    assert near == pytest.approx(0.1 * np.linalg.norm(v._bias["near"][0]))       # 1 cm away: a tenth of it
+    assert np.allclose(seen.objects["hand"].pos, scene.objects["hand"].pos)
+    # without a hand position (or range 0) every object keeps its full error
+    full = v.scene(scene)
+    assert np.allclose(full.objects["near"].pos - scene.objects["near"].pos, v._bias["near"][0])
