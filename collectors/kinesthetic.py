@@ -102,6 +102,10 @@ class KinestheticCoupling:
         hand_bodies = {b for b in range(m.nbody) if _in_subtree(m, b, self.palm)}
         self.hand_geom = np.array([m.geom_bodyid[g] in hand_bodies for g in range(m.ngeom)])
         self.felt_collision = DelayBuffer(1e-3 * params.reflex_latency_ms)
+        self.felt_load = DelayBuffer(1e-3 * params.reflex_latency_ms)
+        self._load_key: tuple | None = None
+        self._load_ref: np.ndarray | None = None
+        self.load_stops = 0
         self._f6 = np.zeros(6)
 
     @property
@@ -129,6 +133,10 @@ class KinestheticCoupling:
         self.felt_collision.push(float(d.time), self.hand_contact_force(m, d))
         if (self.felt_collision.get(float(d.time)) > p.collision_detect_n and not self.human.expects_contact):
             self.human.stop(float(d.time), *world.arm.ee_pose(d))
+        self.felt_load.push(float(d.time), self.held_load(d))
+        if self.unexpected_load(float(d.time)):
+            self.human.stop(float(d.time), *world.arm.ee_pose(d))
+            self.load_stops += 1
         cmd = self.cmd = self.human.tick(float(d.time), DT)
         # -- arm: spring-damper from the operator's hand to the palm (at its centre of mass)
         R_t = cmd.rot
@@ -182,6 +190,35 @@ class KinestheticCoupling:
             tau[self.arm_dof] += m.dof_damping[self.arm_dof] * qd
         a = np.concatenate([acc, angacc])
         return lam @ (a - Jdot_qd + self._X @ tau)
+
+    def held_load(self, d) -> np.ndarray:
+        """The load the pads carry (N, world): the net force they exert on what they hold. The
+        squeeze is internal to the grip and cancels; what is left is the object's weight and
+        inertia plus whatever else pushes on it."""
+        fw, _, _ = self.world.tactile.contacts(d)
+        return -fw.sum(axis=(0, 1))
+
+    def unexpected_load(self, t: float) -> bool:
+        """A held object moved through free space meets something: the load felt at the fingers
+        (after the reflex latency) changes by more than ``collision_detect_n`` from what it was when
+        the phase began. People feel a held object's contact with the world as such a load change
+        at the fingertips (Johansson & Westling 1984: the unloading of the grip when an object
+        touches its support) and stop the move. Phases meant to press the held object on
+        something (``Phase.meta["press"]``) are exempt, and so is everything while nothing is held."""
+        h = self.human
+        ph = getattr(h, "phase", None)
+        if ph is None or not getattr(h, "held", False) or ph.meta.get("press"):
+            self._load_key = None
+            return False
+        felt = self.felt_load.get(t)
+        key = (id(h.skill), h.index)
+        if key != self._load_key:
+            self._load_key, self._load_ref = key, felt.copy()
+            return False
+        if np.linalg.norm(felt - self._load_ref) > self.p.collision_detect_n:
+            self._load_ref = felt.copy()       # felt once: the new load is what she now expects
+            return True
+        return False
 
     def hand_contact_force(self, m, d) -> float:
         """Total normal contact force on the robot hand from anything else (N): what the teacher
@@ -255,7 +292,7 @@ class KinestheticCollector(Collector):
             w.set_arm_enabled(True)
             w.set_hand_enabled(True)
         success = status == "success"
-        info = {**human.info(), "max_spring_stretch_m": coupling.max_spring_m}
+        info = {**human.info(), "max_spring_stretch_m": coupling.max_spring_m, "load_stops": coupling.load_stops}
         return Episode(rec.arrays(rec.measured_actions()),
                        build_meta(env, self, task_name, seed, success, status, float(w.time), info, rec))
 
