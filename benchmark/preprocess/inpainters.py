@@ -154,14 +154,18 @@ class TemporalInpainter(Inpainter):
        ``max_reach`` frames each), stop at the first frame where the tracked point lies inside the
        image and is unmasked; the sample is read from that frame through the composed flow (one
        interpolation whatever the distance).
-    4. Combination, decided from the frames alone: where both samples exist and agree (every channel
-       within ``agree_levels``) the point showed the same surface before and after, and their mean is
-       taken. The other masked pixels are filled by Telea (``telea_radius``) around the agreed ones,
-       and where samples exist the result is the weighted mean of the samples (weight 1 each) and that
-       Telea value (``telea_weight``). On kinesthetic demonstrations what lies behind the operator is
-       mostly the robot, which moves with the operator's arm, so a lone or disagreeing sample is often
-       the wrong surface: blending two independent guesses with the smooth spatial fill lowers the
-       squared error. Pixels no frame shows are filled last, by Telea around everything filled so far.
+    4. Combination, decided from the frames alone (a shrinkage towards the spatial fill): where both
+       samples exist and agree (every channel within ``agree_levels``) the point showed the same
+       surface before and after; their mean is kept, blended with the Telea fill of the frame's whole
+       mask at weight ``agree_telea_weight`` against 2 (0: their mean exactly). The other masked
+       pixels are filled by Telea (``telea_radius``) around the agreed ones, and where samples exist
+       the result is the weighted mean of the samples (weight 1 each) and that Telea value
+       (``telea_weight``). On kinesthetic demonstrations what lies behind the operator is mostly the
+       robot, which moves with the operator's arm, so even agreeing samples can show the background
+       where the robot now is, and a lone or disagreeing sample is often the wrong surface: blending
+       independent guesses with the smooth spatial fill lowers the squared error. Pixels no frame
+       shows are filled last, by Telea around everything filled so far. The weights were chosen on
+       three kinesthetic episodes (bottle, cup, peg; seed 0) and checked on others (seed 100).
     """
 
     flow: Literal["dis", "farneback"] = "dis"
@@ -171,8 +175,9 @@ class TemporalInpainter(Inpainter):
     flow_mask_dilate_px: int = 3
     fb_check_px: float | None = 0.5
     telea_radius: float = 3.0
-    telea_weight: float = 2.0
+    telea_weight: float = 3.0
     agree_levels: float | None = 8.0
+    agree_telea_weight: float = 1.0
 
     name = "temporal"
 
@@ -325,6 +330,11 @@ class TemporalInpainter(Inpainter):
             hole = np.zeros_like(masks)
             hole[tt[none], yy[none], xx[none]] = True
             _telea_frames(out, hole, self.telea_radius, out=out)
+        if self.agree_telea_weight > 0 and agree.any():
+            # agreeing pairs are blended too, with the Telea fill of the whole mask (no propagated context)
+            ta = _telea_frames(frames, masks, self.telea_radius)[tt[agree], yy[agree], xx[agree]].astype(np.float32)
+            w = np.float32(self.agree_telea_weight)
+            out[tt[agree], yy[agree], xx[agree]] = _to_uint8((2 * mean[agree] + w * ta) / (2 + w))
         return out
 
 

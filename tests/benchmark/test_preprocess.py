@@ -183,7 +183,7 @@ def test_temporal_recovers_a_panning_background_behind_an_image_fixed_occluder()
     assert np.array_equal(out[~masks], frames[~masks])
     p_temp, p_telea = psnr(out, clean, masks), psnr(make_inpainter("telea").inpaint(frames, masks), clean, masks)
     print(f"pan, image-fixed occluder: masked PSNR telea {p_telea:.2f} temporal {p_temp:.2f} dB")
-    assert p_temp > p_telea + 4.0
+    assert p_temp > p_telea + 3.0
     # the zero-flow (static) rule cannot help here: the hole is never unmasked at the same position
     static = make_inpainter("temporal", camera_motion="static").inpaint(frames, masks)
     assert np.array_equal(static, make_inpainter("telea").inpaint(frames, masks))
@@ -198,8 +198,14 @@ def test_temporal_static_camera_recovers_static_background_exactly(episode):
     seen_after = np.logical_or.accumulate(~m[::-1], axis=0)[::-1]
     both = m & seen_before & seen_after
     assert both.mean() > 0.3 * m.mean()
-    out = make_inpainter("temporal").inpaint(f, m)
+    out = make_inpainter("temporal", agree_telea_weight=0.0).inpaint(f, m)
     assert np.array_equal(out[both], c[both])
+    # by default agreeing pairs are shrunk towards Telea (weight 1 against 2): closer to the truth than it
+    tel = make_inpainter("telea").inpaint(f, m)
+    out = make_inpainter("temporal").inpaint(f, m)
+    both3 = np.repeat(both[..., None], 3, -1)
+    assert psnr(out, c, both) > psnr(tel, c, both) + 3.0
+    assert np.allclose(out[both3], (2.0 * c[both3] + tel[both3]) / 3.0, atol=1.0)
 
 
 def test_temporal_static_camera_blends_disagreeing_observations_with_telea():
@@ -214,15 +220,16 @@ def test_temporal_static_camera_blends_disagreeing_observations_with_telea():
     frames[1, 3:6, 3:6] = (222, 173, 140)
     tel = make_inpainter("telea").inpaint(frames, masks)[1, 4, 4].astype(float)
     assert np.allclose(tel, 100, atol=2)  # Telea sees only the uniform surround
-    for wt in (0.0, 1.0, 2.0):
+    for wt in (0.0, 1.0, 3.0):
         out = make_inpainter("temporal", camera_motion="static", telea_weight=wt).inpaint(frames, masks)
         expect = (0.0 + 250.0 + wt * tel) / (2.0 + wt)
         assert np.allclose(out[1, 4, 4], np.rint(expect), atol=1), wt
         assert np.array_equal(out[~masks], frames[~masks])
-    # agreeing observations: their value, whatever Telea says
+    # agreeing observations: their mean, shrunk towards Telea by agree_telea_weight (0: exactly their mean)
     frames[2, 3:6, 3:6] = 4
-    out = make_inpainter("temporal", camera_motion="static").inpaint(frames, masks)
-    assert np.array_equal(out[1, 4, 4], (2, 2, 2))
+    for wa in (0.0, 1.0):
+        out = make_inpainter("temporal", camera_motion="static", agree_telea_weight=wa).inpaint(frames, masks)
+        assert np.allclose(out[1, 4, 4], np.rint((2.0 * 2.0 + wa * tel) / (2.0 + wa)), atol=1), wa
 
 
 def test_temporal_uses_only_frames_and_masks(episode, ctx):
