@@ -5,7 +5,8 @@ configuration is always ``DiffusionConfig(**PRESETS[name], **overrides)`` and is
 inside every checkpoint:
 
 * ``tiny``  - for tests: a network that trains a step in milliseconds on one CPU core;
-* ``quick`` - down dims (64, 128, 256), small ResNet, 96x128 frames: CPU-friendly benchmark runs;
+* ``quick`` - a two-level U-Net, down dims (64, 128), small ResNet, 96x128 frames: CPU-friendly
+  benchmark runs (<= 60 ms per chunk on one core);
 * ``paper`` - down dims (256, 512, 1024), ResNet-18 with GroupNorm, 240x320 frames, obs horizon 2,
   chunk 16, 100 DDPM training steps, 16 DDIM inference steps (KineDex / Diffusion Policy).
 """
@@ -159,8 +160,12 @@ PRESETS: dict[str, dict[str, Any]] = {
         num_epochs=1,
         ema_update_after_step=0,
     ),
+    # quick: sized for <= 60 ms per chunk (16 DDIM steps, batch 1, one CPU core). At batch 1 and a
+    # 16-step chunk the U-Net's cost is its number of ops, not its width: two levels (8 residual
+    # blocks instead of 12) cut a chunk from ~90 ms (64, 128, 256) to ~40 ms; 48x64 and 96x128 frames
+    # cost about the same (the encoders run once per chunk, the U-Net 16 times)
     "quick": dict(
-        down_dims=(64, 128, 256),
+        down_dims=(64, 128),
         diffusion_step_embed_dim=64,
         image_encoder="resnet_small",
         image_shape=(96, 128),

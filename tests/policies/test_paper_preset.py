@@ -16,7 +16,7 @@ def test_paper_preset_values():
     assert cfg.down_dims == (256, 512, 1024) and cfg.image_encoder == "resnet18"
     assert cfg.image_shape == (240, 320) and cfg.cameras == ("front", "wrist")
     assert cfg.lr == 1e-4 and cfg.betas == (0.95, 0.999) and cfg.batch_size == 64
-    assert make_config("quick").down_dims == (64, 128, 256) and make_config("quick").image_shape == (96, 128)
+    assert make_config("quick").down_dims == (64, 128) and make_config("quick").image_shape == (96, 128)
     assert set(PRESETS) >= {"tiny", "quick", "paper"}
     assert DiffusionConfig.from_dict(cfg.to_dict()) == cfg
     with pytest.raises(KeyError):
