@@ -1,0 +1,273 @@
+"""Does the Diffusion Policy learn a task from demonstrations? And does force control make the sensed
+fingertip force follow the predicted one? (issue #6, bars 1 and 2)
+
+One reproducible experiment, every stage resumable (a rerun with the same ``--out`` reuses the demo
+store, a finished training run and finished evaluations):
+
+1. collect ``--demos`` oracle demonstrations of ``--task`` (seeds ``--demo-seed`` ...);
+2. train the ``full`` variant for ``--steps`` steps, and the same configuration for 0 steps
+   (initial weights, same seed, same normaliser);
+3. evaluate both checkpoints on the same paired seeds (``--eval-seed`` ..., disjoint from the
+   demo seeds) exactly as the benchmark's eval stage does: ``run_policy_episodes`` (trials in
+   lockstep, batched sampling, each trial's own seeded noise) with
+   ``TemporalEnsembler.from_adaptation_rate(-0.01)``, the task's own time limit;
+4. evaluate the trained checkpoint again with force control off (``no_force_control``: the env made
+   with ``force_control=False``) on the same seeds, and compare force tracking
+   (:func:`policies.force_tracking.force_tracking_stats`) with and without force control.
+
+Writes ``<out>/results.json`` (and per-trial force traces under ``<out>/traces/``).
+
+    MUJOCO_GL=egl OMP_NUM_THREADS=1 .venv/bin/python tools/policy_learning.py \
+        --task bottle_picking --demos 20 --steps 1500 --trials 10 --out runs/policy_learning
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+
+def log(msg: str) -> None:
+    print(f"[{time.strftime('%H:%M:%S')}] {msg}", file=sys.stderr, flush=True)
+
+
+def collect_demos(task: str, hand: str, n: int, seed0: int, height: int, width: int, path: Path) -> dict:
+    """Oracle demonstrations into an episode store; seeds already in the store are skipped."""
+    from benchmark.dataset import EpisodeStore
+    from collectors import make_collection_env, make_collector
+
+    collector = make_collector("oracle")
+    store = EpisodeStore.open(path, "a") if path.exists() else EpisodeStore.create(path)
+    have = {int(m["seed"]) for m in store.metas()}
+    todo = [s for s in range(seed0, seed0 + n) if s not in have]
+    if todo:
+        env = make_collection_env(collector, task, hand, height, width)
+        for s in todo:
+            t0 = time.perf_counter()
+            ep = collector.collect(env, task, s)
+            store.append(ep)
+            log(f"demo seed {s}: {'success' if ep.meta['success'] else ep.meta.get('failure_reason')} "
+                f"({ep.meta['duration_s']:.1f} s simulated, {time.perf_counter() - t0:.1f} s wall)")
+        env.close()
+    metas = [m for m in store.metas() if seed0 <= int(m["seed"]) < seed0 + n]
+    return {"attempts": len(metas), "successes": int(sum(bool(m["success"]) for m in metas)),
+            "seeds": [seed0, seed0 + n - 1],
+            "mean_duration_s": float(np.mean([m["duration_s"] for m in metas])) if metas else None}
+
+
+def make_trainer(store_path: Path, out: Path, cfg, steps: int, seed: int, demo_seeds: range):
+    from benchmark.dataset import EpisodeStore
+    from policies.trainer import Trainer
+
+    src = EpisodeStore.open(store_path)
+    idx = [i for i in src.indices(success_only=True) if int(src.episode_meta(i)["seed"]) in demo_seeds]
+    if not idx:
+        raise SystemExit("no successful demonstrations to train on")
+    keys = [k for k in src.keys if k in set(cfg.obs_keys) | {"action"} or k.endswith("_rgb_inpainted")]
+    arrays, ends = src.training_arrays(keys, indices=idx)
+    meta0 = src.episode_meta(idx[0])
+    metadata = {"task": meta0["task"], "hand": meta0["hand"], "collector": meta0["collector"],
+                "demos": int(len(ends)), "height": int(arrays["front_rgb"].shape[1]),
+                "width": int(arrays["front_rgb"].shape[2])}
+    return Trainer(cfg, arrays, ends, out, "full", seed=seed, max_steps=steps, checkpoint_every=250,
+                   log_every=1, progress=False, metadata=metadata)
+
+
+def train(trainer, label: str, report_every: int = 50) -> dict:
+    t_last = [time.perf_counter()]
+
+    def on_step(tr, info):
+        if info["step"] % report_every == 0 or info["step"] == tr.total_steps:
+            dt = time.perf_counter() - t_last[0]
+            t_last[0] = time.perf_counter()
+            log(f"{label}: step {info['step']}/{tr.total_steps} loss {info['loss']:.4f} lr {info['lr']:.2e} "
+                f"({dt / report_every:.2f} s/step)")
+
+    trainer.hooks["step"].append(on_step)
+    done = trainer.checkpoint_path.exists()
+    if done:
+        from policies.checkpoint import read_checkpoint
+
+        done = int(read_checkpoint(trainer.checkpoint_path)["step"]) >= trainer.total_steps
+    if not done:
+        trainer.train(resume=True)
+    text = trainer.log_path.read_text() if trainer.log_path.exists() else ""
+    rows = [json.loads(ln) for ln in text.splitlines() if ln]
+    losses = [r["loss"] for r in rows]
+    k = min(20, len(losses))
+    el = [r["elapsed_s"] for r in rows]
+    return {
+        "checkpoint": str(trainer.checkpoint_path), "steps": trainer.total_steps, "samples": len(trainer.dataset),
+        "demos": int(len(trainer.dataset.episode_ends)),
+        "loss_first": losses[0] if losses else None, "loss_last": losses[-1] if losses else None,
+        f"loss_mean_first_{k}": float(np.mean(losses[:k])) if k else None,
+        f"loss_mean_last_{k}": float(np.mean(losses[-k:])) if k else None,
+        "loss_curve": {int(r["step"]): r["loss"] for r in rows[:: max(1, len(rows) // 50)]},
+        # elapsed_s restarts on a resume: s/step from the median step-to-step time of the log
+        "s_per_step": float(np.median(np.diff(el)[np.diff(el) > 0])) if len(el) > 2 else None,
+    }
+
+
+def evaluate(ckpt: Path, label: str, force_control: bool, seeds: list[int], out: Path, max_s: float | None,
+             batch: int = 10) -> list:
+    """Trials of one checkpoint on ``seeds`` as the eval stage runs them (``run_policy_episodes``:
+    one env per trial, stepped in lockstep, batched DDIM sampling with each trial's own seeded
+    noise); cached per seed in ``out/traces/<label>/<seed>.npz``."""
+    import torch
+
+    import benchmark.env as E
+    from policies.checkpoint import load_policy
+    from policies.ensembling import TemporalEnsembler
+    from policies.rollout import run_policy_episodes
+
+    torch.set_num_threads(1)
+    tdir = out / "traces" / label
+    tdir.mkdir(parents=True, exist_ok=True)
+    todo = [s for s in seeds if not (tdir / f"{s}.npz").exists()]
+    if todo:
+        policy = load_policy(ckpt)
+        meta = policy.checkpoint_info["metadata"]
+        variant = "full" if force_control else "no_force_control"
+        for b in range(0, len(todo), batch):
+            block = todo[b : b + batch]
+            envs = [E.make(meta["task"], hand=meta["hand"], height=meta["height"], width=meta["width"],
+                           force_control=force_control) for _ in block]
+            limit = max_s or envs[0].task.params.max_duration_s
+            t0 = time.perf_counter()
+            runs = run_policy_episodes(envs, policy, variant, block, max_steps=int(round(limit * 10)),
+                                       make_ensembler=lambda: TemporalEnsembler.from_adaptation_rate(-0.01))
+            for env in envs:
+                env.close()
+            for seed, r in zip(block, runs):
+                reason = r["failure_reason"] or ""
+                np.savez_compressed(tdir / f"{seed}.npz", success=r["success"], reason=reason, steps=r["steps"],
+                                    predicted=r["predicted_force"], sensed=r["sensed_force"])
+                log(f"eval {label} seed {seed}: {'success' if r['success'] else reason} after {r['steps']} steps")
+            log(f"eval {label}: {len(block)} trials in {time.perf_counter() - t0:.0f} s wall")
+    trials = []
+    for seed in seeds:
+        z = np.load(tdir / f"{seed}.npz", allow_pickle=False)
+        trials.append({"seed": int(seed), "success": bool(z["success"]), "failure_reason": str(z["reason"]),
+                       "steps": int(z["steps"]), "predicted": z["predicted"], "sensed": z["sensed"]})
+    return trials
+
+
+def summary(trials: list) -> dict:
+    reasons: dict[str, int] = {}
+    for t in trials:
+        if not t["success"]:
+            reasons[t["failure_reason"]] = reasons.get(t["failure_reason"], 0) + 1
+    return {"successes": int(sum(t["success"] for t in trials)), "trials": len(trials),
+            "success_seeds": [t["seed"] for t in trials if t["success"]], "failures": reasons,
+            "mean_steps": float(np.mean([t["steps"] for t in trials])) if trials else None}
+
+
+def tracking(trials: list, threshold: float) -> dict:
+    from policies.force_tracking import aggregate_tracking, force_tracking_stats
+
+    per = [force_tracking_stats(t["predicted"], t["sensed"], threshold) for t in trials]
+    # every step, in contact or not: does the sensed force rise and fall with the predicted one?
+    every = [force_tracking_stats(t["predicted"], t["sensed"], -np.inf) for t in trials]
+    return {"aggregate": aggregate_tracking(per), "aggregate_all_steps": aggregate_tracking(every),
+            "per_trial": [{"seed": t["seed"], "thumb": p["thumb"], "overall": p["overall"]}
+                          for t, p in zip(trials, per)]}
+
+
+def main(argv=None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument("--task", default="bottle_picking")
+    ap.add_argument("--hand", default="xhand")
+    ap.add_argument("--demos", type=int, default=20)
+    ap.add_argument("--demo-seed", type=int, default=0)
+    ap.add_argument("--height", type=int, default=48)
+    ap.add_argument("--width", type=int, default=64)
+    ap.add_argument("--preset", default="quick")
+    ap.add_argument("--steps", type=int, default=1500)
+    ap.add_argument("--batch-size", type=int, default=32)
+    ap.add_argument("--lr", type=float, default=None, help="default: the preset's")
+    ap.add_argument("--warmup-steps", type=int, default=50)
+    ap.add_argument("--train-seed", type=int, default=0)
+    ap.add_argument("--trials", type=int, default=10)
+    ap.add_argument("--eval-seed", type=int, default=1000)
+    ap.add_argument("--max-s", type=float, default=None, help="trial time limit (default: the task's)")
+    ap.add_argument("--force-threshold", type=float, default=0.5, help="N; contact = predicted force above it")
+    ap.add_argument("--skip-force", action="store_true", help="skip the no_force_control evaluation")
+    ap.add_argument("--out", default="runs/policy_learning")
+    args = ap.parse_args(argv)
+
+    import torch
+
+    from policies.diffusion.configuration import make_config
+
+    torch.set_num_threads(1)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    t_start = time.perf_counter()
+    if args.eval_seed < args.demo_seed + args.demos and args.eval_seed + args.trials > args.demo_seed:
+        raise SystemExit("evaluation seeds overlap the demonstration seeds")
+    res: dict = {"args": vars(args)}
+
+    store = out / f"demos_{args.task}_{args.hand}_{args.height}x{args.width}.zarr"
+    log(f"collecting {args.demos} oracle demos of {args.task} ({args.hand}, {args.height}x{args.width})")
+    res["demos"] = collect_demos(args.task, args.hand, args.demos, args.demo_seed, args.height, args.width, store)
+    log(f"demos: {res['demos']}")
+
+    over = {"image_shape": (args.height, args.width), "batch_size": args.batch_size,
+            "warmup_steps": args.warmup_steps}
+    if args.lr is not None:
+        over["lr"] = args.lr
+    cfg = make_config(args.preset, **over)
+    demo_seeds = range(args.demo_seed, args.demo_seed + args.demos)
+    tag = f"{args.preset}_b{args.batch_size}_lr{cfg.lr:g}_s{args.train_seed}"
+    trained = make_trainer(store, out / f"train_{tag}_{args.steps}", cfg, args.steps, args.train_seed, demo_seeds)
+    res["config"] = {k: v for k, v in trained.config.to_dict().items()}
+    res["params"] = int(sum(p.numel() for p in trained.policy.parameters()))
+    log(f"training full ({args.preset}, {res['params']} params, {len(trained.dataset)} samples) "
+        f"for {args.steps} steps")
+    res["train"] = train(trained, "train")
+    untrained = make_trainer(store, out / f"train_{tag}_0", cfg, 0, args.train_seed, demo_seeds)
+    res["train_0"] = train(untrained, "train-0")
+    log(f"loss {res['train']['loss_first']:.4f} -> {res['train']['loss_last']:.4f}; "
+        f"{res['train']['s_per_step']} s/step")
+
+    seeds = list(range(args.eval_seed, args.eval_seed + args.trials))
+    res["eval_seeds"] = seeds
+    evals = {
+        "trained": evaluate(Path(res["train"]["checkpoint"]), f"{tag}_{args.steps}", True, seeds, out, args.max_s),
+        "untrained": evaluate(Path(res["train_0"]["checkpoint"]), f"{tag}_0", True, seeds, out, args.max_s),
+    }
+    if not args.skip_force:
+        evals["trained_no_force_control"] = evaluate(Path(res["train"]["checkpoint"]), f"{tag}_{args.steps}_nofc",
+                                                     False, seeds, out, args.max_s)
+    res["eval"] = {k: summary(v) for k, v in evals.items()}
+    res["paired"] = {
+        "trained_only": [a["seed"] for a, b in zip(evals["trained"], evals["untrained"]) if a["success"]
+                         and not b["success"]],
+        "untrained_only": [a["seed"] for a, b in zip(evals["trained"], evals["untrained"]) if b["success"]
+                           and not a["success"]],
+    }
+    res["force_tracking"] = {k: tracking(v, args.force_threshold) for k, v in evals.items()
+                             if k in ("trained", "trained_no_force_control")}
+    res["wall_s"] = time.perf_counter() - t_start
+    (out / "results.json").write_text(json.dumps(res, indent=2, default=float))
+    for k, v in res["eval"].items():
+        log(f"{k}: {v['successes']}/{v['trials']} {v['failures']}")
+    for k, v in res["force_tracking"].items():
+        a = v["aggregate"]
+        log(f"force tracking {k}: thumb r {a['thumb']['r_mean']:.2f} mae {a['thumb']['mae']:.2f} N; "
+            f"overall r {a['overall']['r_mean']:.2f} mae {a['overall']['mae']:.2f} N")
+    log(f"results in {out / 'results.json'}")
+    return res
+
+
+if __name__ == "__main__":
+    main()
