@@ -98,8 +98,7 @@ PROFILES.register("paper", Profile(
 PROFILES.register("quick", Profile(
     name="quick", collection_attempts=6, demos=6, eval_trials=5, eval_max_s=20.0,
     height=48, width=64, policy_preset="quick",
-    policy_overrides={"image_shape": (48, 64), "down_dims": (32, 64, 128), "batch_size": 32,
-                      "warmup_steps": 30},
+    policy_overrides={"image_shape": (48, 64), "batch_size": 32, "warmup_steps": 30},
     train_epochs=None, train_steps=150, quality_episodes=2,
     sweep=SweepSpec(attempts=3, values=(0, 200, 400)), attempts_per_job=3, trials_per_job=5))
 
