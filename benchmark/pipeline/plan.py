@@ -89,7 +89,9 @@ def build_plan(profile: Profile, extra_collectors: tuple[str, ...] = ()) -> Plan
     for task in p.policy_tasks:
         demos = _collect(plan, task, p.policy_hand, p.policy_collector, p.demos_for(task), tags={"study": "demos"})
         prep = _preprocess(plan, demos, task, p.policy_hand, p.policy_collector)
+        # the profile's own segmenter is measured with the parameters preprocessing uses
         plan.add(Job(f"quality/{task}", "quality", {"task": task, "segmenters": list(p.quality_segmenters),
+                                                   "segmenter_params": {p.segmenter: p.segmenter_params},
                                                    "inpainters": list(p.quality_inpainters),
                                                    "episodes": p.quality_episodes}, (demos[0],)))
         trained = {}

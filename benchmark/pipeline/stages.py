@@ -99,7 +99,8 @@ def quality(params: dict, inputs: dict, work: Path) -> dict:
     idx = list(range(min(len(src), params["episodes"])))
     for seg_name in params["segmenters"]:
         for inp_name in params["inpainters"]:
-            seg, inp = make_segmenter(seg_name), make_inpainter(inp_name)
+            seg = make_segmenter(seg_name, **params.get("segmenter_params", {}).get(seg_name, {}))
+            inp = make_inpainter(inp_name)
             results = []
             for i in idx:
                 ep = src.get_episode(i)

@@ -42,3 +42,11 @@ def test_restrict_keeps_a_stage_and_its_inputs_only():
     assert {j.key for j in upto_train.jobs} <= {j.key for j in plan.jobs}, "same keys: outputs are shared"
     with pytest.raises(ValueError, match="valid stages: " + ", ".join(STAGE_KINDS)):
         restrict(plan, ["colect"])
+
+
+def test_inpainting_quality_measures_the_segmenter_preprocessing_uses():
+    p = get_profile("quick")
+    quality = [j for j in build_plan(p).jobs if j.kind == "quality"]
+    prep = [j for j in build_plan(p).jobs if j.kind == "preprocess"]
+    assert quality and all(j.params["segmenter_params"][p.segmenter] == prep[0].params["segmenter_params"]
+                           for j in quality)
