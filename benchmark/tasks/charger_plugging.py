@@ -56,6 +56,10 @@ from .common import GEOM, add_geom, add_object, set_free_pose, tilt_deg, top_gra
 #: a level pinch on a 20-40 mm part: hand pitch (fingers down), part axis ahead of the tcp, contact
 #: height below the tcp (the hands' pad paths; same values as the screw tasks' ``PinchGeometry``)
 PINCH_PITCH, PINCH_AHEAD, PINCH_BELOW = np.radians(35.0), 0.008, 0.010
+#: prong tips this far above the face while aligning (m): clear of the 1.2 mm lead-in rims by more
+#: than a careful hand's endpoint scatter (1-2 mm), so the blades do not drag over the face and
+#: lever the part in the fingers while it is moved sideways; seating then lowers them by feel
+ALIGN_HOVER = 0.005
 #: metal blades on brass springs: a stiff contact (~0.5 mm penetration when knocked in) so that a
 #: 1.5 mm blade cannot sink into a part and be squeezed out sideways
 HARD = (0.004, 1.0)
@@ -316,7 +320,7 @@ class ChargerPlugging(Task):
             Phase("carry", grasp, rot, closure=close, grip_force=hold, speed=0.15, tol=0.006,
                   update=plug_goal(0.03, learn=False), done=carried),
             Phase("align", grasp, rot, closure=close, grip_force=hold, speed=0.04, tol=0.0015, hold_s=0.3,
-                  timeout_s=6.0, update=plug_goal(0.002), done=aligned),
+                  timeout_s=6.0, update=plug_goal(ALIGN_HOVER), done=aligned),
             Phase("seat", grasp, rot, closure=close, grip_force=hold, speed=0.02, tol=0.01,
                   update=plug_goal(-0.0015, learn=False, spiral=True), done=seated, meta={"press": True}),
             Phase("insert", grasp, rot, closure=close, grip_force=push, speed=0.01, tol=0.002, hold_s=0.3,
