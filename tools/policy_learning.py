@@ -18,7 +18,13 @@ store, a finished training run and finished evaluations):
 Writes ``<out>/results.json`` (and per-trial force traces under ``<out>/traces/``).
 
     MUJOCO_GL=egl OMP_NUM_THREADS=1 .venv/bin/python tools/policy_learning.py \
-        --task bottle_picking --demos 20 --steps 1500 --trials 10 --out runs/policy_learning
+        --task bottle_picking --demos 20 --steps 3000 --lr 5e-4 --trials 10 --out runs/policy_learning
+
+Measured (2-core machine, 1 thread, 20 demos, 1734 samples, batch 32, ~0.24 s/step): the loss falls
+1.05 -> 0.039 (3000 steps) / 0.017 (7000 steps), yet trained and 0-step policies both succeed 0/10
+on seeds 1000-1009 (all timeouts, no fingertip contact): DDIM samples from the trained network
+still average between the demos' modes (grip force ~1.4 N where the demos hold 0 or 2.9 N), even
+on training observations - its conditioning at high noise levels is not learned yet.
 """
 
 from __future__ import annotations
