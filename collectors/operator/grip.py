@@ -86,7 +86,6 @@ class ClosedLoopGrip:
         p = self.p
         rate = 1.0 / p.finger_close_time_s
         tau = 1e-3 * p.grip_force_time_constant_ms
-        relax = max(1e-3 * p.grip_relax_time_constant_ms, tau)
         slow = 1e-3 * p.finger_approach_tau_ms
         target = np.asarray(target, dtype=float)
         grip = np.asarray(grip_force, dtype=float)
@@ -115,15 +114,7 @@ class ClosedLoopGrip:
                 k_meas = (normal[i] - self._f_on[i]) / dc_felt
                 k_meas = float(np.clip(k_meas, 0.5 * p.grip_stiffness_prior_n, 10.0 * p.grip_stiffness_prior_n))
                 self.k_est[i] += 0.05 * (k_meas - self.k_est[i])
-            err = f_star[i] - normal[i]
-            # grip force rises at the loop's pace; while the felt load sets it (grip-load coupling:
-            # the object is pushed or pulled against the fingers) it is let go of slowly, over
-            # ``grip_relax_time_constant_ms``: the fingers do not yield to the push
-            # pushed from outside: the felt force exceeds what her own flexion since contact
-            # explains (efference copy: the learnt force per flexion times the flexion made)
-            own = self._f_on[i] + self.k_est[i] * max(c_then[i] - self._c_on[i], 0.0)
-            loaded = f_star[i] > grip[i] or normal[i] > (1.0 + p.force_jnd) * max(own, f_star[i])
-            rates[i] = float(np.clip(err / (self.k_est[i] * (relax if err < 0 and loaded else tau)), -rate, rate))
+            rates[i] = float(np.clip((f_star[i] - normal[i]) / (self.k_est[i] * tau), -rate, rate))
         # the four fingers flex under one drive (the right hand's; the thumb is the left hand's):
         # fingers pressing on the same object share the mean flexion rate instead of fighting
         group = force_mode & (np.arange(5) > 0)

@@ -111,11 +111,6 @@ class OperatorParams:
                                                          "grip force reaches its target within ~3 of them, the "
                                                          "0.2-0.4 s loading phase of a precision grip (Johansson & "
                                                          "Westling 1984)")
-    grip_relax_time_constant_ms: float = _p(1000.0, "ms", "[EST] 500-2000 ms: time constant with which a grip force "
-                                                          "raised by a felt load is let go of; grip force rises "
-                                                          "within ~0.1-0.3 s of a load but declines over about a "
-                                                          "second after it (Johansson & Westling 1984, release and "
-                                                          "static phases): the fingers do not yield to a push")
     grip_stiffness_prior_n: float = _p(30.0, "N", "[EST] 10-50 N per unit closure: the operator's first guess of how "
                                                   "much force a finger gains per unit of further flexion at contact, "
                                                   "refined from what is felt")

@@ -213,29 +213,3 @@ def test_direct_view_errors_shrink_near_the_hand_and_the_hand_entry_is_seen_with
     # without a hand position (or range 0) every object keeps its full error
     full = v.scene(scene)
     assert np.allclose(full.objects["near"].pos - scene.objects["near"].pos, v._bias["near"][0])
-
-
-def test_closed_loop_grip_holds_against_a_push_and_relaxes_slowly():
-    """A finger pushed harder than its target from outside (the felt load sets the target, or
-    the force exceeds what the finger's own flexion explains) does not yield at the loading pace:
-    it lets go with the slower relaxation time constant."""
-    p = OperatorParams()
-    target, force = np.array([1, 1, 0, 0, 0.0]), np.array([4.0, 4.0, 0, 0, 0])
-
-    def opened(params):
-        g = ClosedLoopGrip(params)
-        g.reset(np.array([0.8, 0.8, 0, 0, 0]))
-        for k in range(10):
-            g.step(0.01 * k, 0.01, target, force, np.array([4.0, 4.0, 0, 0, 0]), np.zeros(5))
-        c0 = g.c.copy()
-        for k in range(10, 30):                               # pushed: 12 N felt for 0.2 s
-            g.step(0.01 * k, 0.01, target, force, np.array([12.0, 12.0, 0, 0, 0]), shear)
-        return float(c0[0] - g.c[0])
-
-    shear = np.array([8.0, 8.0, 0, 0, 0])                     # a load: F* = 1.25 * 8 / mu = 10 N
-    slow = opened(p)
-    fast = opened(dataclasses.replace(p, grip_relax_time_constant_ms=p.grip_force_time_constant_ms))
-    assert 0.0 < slow < 0.2 * fast
-    shear = np.zeros(5)          # no shear either: still more force than her own flexion explains
-    fast0 = opened(dataclasses.replace(p, grip_relax_time_constant_ms=p.grip_force_time_constant_ms))
-    assert 0.0 < opened(p) < 0.2 * fast0
