@@ -4,7 +4,14 @@ Modes (default chosen from the key name by :func:`default_mode`):
 * ``minmax``   per element of the trailing shape, [min, max] -> [-1, 1] (actions, poses, joints);
   a dimension whose range is below ``range_eps`` keeps scale 1 and is centred on 0 (no NaN/inf),
   as Diffusion Policy's ``SingleFieldLinearNormalizer`` does;
-* ``maxabs``   one scalar for the whole key, x / max|x| (tactile: "no contact" stays exactly 0);
+* ``robust_abs`` per channel of the last axis (tactile: normal / 2 tangential), x / q, with q the
+  ``abs_percentile`` (99th) percentile of the |x| above ``active_eps`` ("in contact": the contact
+  solver leaves ~1e-8 N dust on untouched taxels), at least ``abs_floor``; no offset, so "no contact"
+  stays exactly 0; a channel with no active value keeps scale 1. The default for ``tactile``:
+  one rare peak no longer sets the scale, and a weak tangential channel is not drowned by the
+  normal one;
+* ``maxabs``   one scalar for the whole key, x / max|x| (the old tactile default; one outlier
+  shrinks every typical input to ~0);
 * ``image``    uint8 [0, 255] -> [0, 1] (``*_rgb``);
 * ``identity``.
 Statistics are reduced over axis 0 (time) of the (T_total, ...) arrays.
@@ -17,14 +24,14 @@ from collections.abc import Iterable, Mapping
 import numpy as np
 import torch
 
-MODES = ("minmax", "maxabs", "image", "identity")
+MODES = ("minmax", "robust_abs", "maxabs", "image", "identity")
 
 
 def default_mode(key: str) -> str:
     if key.endswith("_rgb"):
         return "image"
     if key == "tactile":
-        return "maxabs"
+        return "robust_abs"
     return "minmax"
 
 
@@ -41,6 +48,9 @@ class Normalizer:
         keys: Iterable[str] | None = None,
         modes: Mapping[str, str] | None = None,
         range_eps: float = 1e-4,
+        abs_percentile: float = 99.0,
+        active_eps: float = 1e-6,
+        abs_floor: float = 1e-3,
     ) -> Normalizer:
         keys = list(arrays) if keys is None else list(keys)
         all_modes, scale, offset = {}, {}, {}
@@ -53,6 +63,17 @@ class Normalizer:
                 scale[key], offset[key] = np.float32(1 / 255), np.float32(0)
             elif mode == "identity":
                 scale[key], offset[key] = np.float32(1), np.float32(0)
+            elif mode == "robust_abs":
+                x = np.asarray(arrays[key])
+                x = x.reshape(-1, x.shape[-1]) if x.ndim > 1 else x.reshape(-1, 1)
+                s = np.ones(x.shape[1])
+                for c in range(x.shape[1]):  # one channel at a time: tactile stores are large
+                    a = np.abs(x[:, c])
+                    active = a[a > active_eps]
+                    if active.size:
+                        s[c] = 1.0 / max(float(np.percentile(active, abs_percentile)), abs_floor)
+                scale[key] = s.astype(np.float32) if np.ndim(arrays[key]) > 1 else np.float32(s[0])
+                offset[key] = np.float32(0)
             elif mode == "maxabs":
                 m = float(np.abs(np.asarray(arrays[key], dtype=np.float64)).max()) if len(arrays[key]) else 0.0
                 scale[key], offset[key] = np.float32(1 / m if m > range_eps else 1.0), np.float32(0)

@@ -60,10 +60,16 @@ class SpatialSoftmax(nn.Module):
 
 
 class ResNetImageEncoder(nn.Module):
-    """ResNet (7x7 stem, max-pool, one stage per width) -> spatial softmax -> Linear -> ReLU.
+    """ResNet (7x7 stem, max-pool, one stage per width) -> spatial softmax -> Linear.
 
     ``channels=(64, 128, 256, 512), blocks=(2, 2, 2, 2)`` is ResNet-18 (8 BasicBlocks) without its
     average pool and classifier; BatchNorm is replaced by GroupNorm as in Diffusion Policy.
+
+    The keypoints are projected by a plain Linear with no activation, as robomimic's ``VisualCore``
+    (``SpatialSoftmax`` -> flatten -> ``Linear``) used by Diffusion Policy does: a ReLU here zeroed
+    most of the image feature (66-79 % of its entries exactly 0 on the bottle-picking demos), and
+    the policy's conditioning lost the image. Checkpoints made with the ReLU head (``out.0.*``
+    parameters) no longer load (``out.*``): they were trained with a different network.
     """
 
     def __init__(
@@ -85,7 +91,7 @@ class ResNetImageEncoder(nn.Module):
                 in_ch = ch
         self.layers = nn.Sequential(*layers)
         self.pool = SpatialSoftmax(in_ch, num_keypoints)
-        self.out = nn.Sequential(nn.Linear(2 * num_keypoints, feature_dim), nn.ReLU())
+        self.out = nn.Linear(2 * num_keypoints, feature_dim)  # no activation: see the class docstring
         self.feature_dim = feature_dim
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:

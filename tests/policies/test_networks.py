@@ -36,6 +36,19 @@ def test_resnet18_layout_and_feature_shape():
     assert small(torch.rand(5, 3, 24, 32)).shape == (5, 8)
 
 
+def test_image_feature_is_not_mostly_zero():
+    """The keypoints are projected by a plain Linear (robomimic's VisualCore): a ReLU head left
+    66-79 % of the feature exactly 0 and the policy's conditioning without most of the image."""
+    torch.manual_seed(0)
+    enc = ResNetImageEncoder((8, 16, 16), (1, 1, 1), num_keypoints=8, feature_dim=16)
+    assert not any(isinstance(m, torch.nn.ReLU) for m in enc.out.modules())
+    feat = enc(torch.rand(32, 3, 32, 48))
+    assert float((feat == 0).float().mean()) < 0.05
+    assert float((feat < 0).float().mean()) > 0.2  # signed, not clipped at 0
+    # different images give different features in every dimension
+    assert (feat.std(0) > 0).all()
+
+
 def test_spatial_softmax_finds_the_peak():
     head = SpatialSoftmax(1, 1)
     with torch.no_grad():

@@ -38,9 +38,46 @@ def test_constant_dims_do_not_produce_nan():
 def test_tactile_keeps_zero_contact_at_zero(make_buffer):
     arrays, _ = make_buffer()
     norm = Normalizer.from_arrays(arrays, keys=["tactile"])
+    assert norm.modes["tactile"] == "robust_abs"
+    assert norm.scale["tactile"].shape == (3,) and (norm.offset["tactile"] == 0).all()
+    assert (norm.normalize("tactile", torch.zeros(2, 5, 120, 3)) == 0).all()
     y = norm.normalize("tactile", torch.from_numpy(arrays["tactile"]))
-    assert abs(float(y.abs().max()) - 1.0) < 1e-6
-    assert float(norm.normalize("tactile", torch.zeros(1)).item()) == 0.0
+    # |N(0, 1)|: the 99th percentile (~2.58) maps to 1
+    assert abs(float(y.reshape(-1, 3).quantile(0.99, dim=0).mean()) - 1.0) < 0.02
+
+
+def _sparse_tactile(seed=0, t=200):
+    """Contact on ~10 % of the taxels, normal channel ~10x the tangential ones, one 100x spike, the
+    solver's ~1e-8 dust elsewhere: shaped like the simulator's sensor."""
+    rng = np.random.default_rng(seed)
+    x = rng.normal(scale=1e-8, size=(t, 5, 120, 3))
+    touch = rng.random((t, 5, 120)) < 0.1
+    x[..., 0] += touch * np.abs(rng.normal(0.3, 0.1, (t, 5, 120)))
+    x[..., 1:] += touch[..., None] * rng.normal(0, 0.03, (t, 5, 120, 2))
+    x[0, 0, 0, 0], touch[0, 0, 0] = 30.0, True  # one impact peak
+    return x.astype(np.float32), touch
+
+
+def test_tactile_of_typical_magnitude_maps_to_order_one():
+    """``maxabs`` divided every channel by the one largest |x|: a single peak squashed typical
+    contact to ~0.01 and the tangential channels to ~0.001."""
+    x, touch = _sparse_tactile()
+    norm = Normalizer.from_arrays({"tactile": x})
+    y = norm.normalize("tactile", torch.from_numpy(x)).numpy()
+    for c in range(3):
+        typical = np.median(np.abs(y[..., c][touch]))
+        assert 0.1 < typical < 1.0, (c, typical)
+    assert np.abs(y[..., 0][~touch]).max() < 1e-6  # no contact stays ~0
+    old = Normalizer.from_arrays({"tactile": x}, modes={"tactile": "maxabs"}).normalize("tactile", torch.from_numpy(x))
+    assert np.median(np.abs(old.numpy()[..., 1][touch])) < 0.01  # the defect this replaces
+
+
+def test_tactile_scale_has_a_floor_and_a_fallback():
+    x = np.zeros((4, 5, 120, 3), np.float32)
+    x[0, 0, 0, 0] = 1e-5  # barely touched: the scale is capped by the floor (1 / 1e-3)
+    x[0, 0, 0, 1] = 1e-9  # dust only: no active value, scale 1
+    norm = Normalizer.from_arrays({"tactile": x})
+    assert torch.allclose(norm.scale["tactile"], torch.tensor([1e3, 1.0, 1.0]))
 
 
 def test_state_dict_round_trip(make_buffer, tmp_path):
@@ -48,6 +85,8 @@ def test_state_dict_round_trip(make_buffer, tmp_path):
     norm = Normalizer.from_arrays(arrays)
     torch.save(norm.state_dict(), tmp_path / "n.pt")
     back = Normalizer.from_state_dict(torch.load(tmp_path / "n.pt", weights_only=True))
-    x = torch.from_numpy(arrays["hand_qpos"])
-    assert torch.equal(back.normalize("hand_qpos", x), norm.normalize("hand_qpos", x))
-    assert back.modes == norm.modes
+    for key in ("hand_qpos", "tactile"):
+        x = torch.from_numpy(arrays[key])
+        assert torch.equal(back.normalize(key, x), norm.normalize(key, x))
+        assert torch.equal(back.scale[key], norm.scale[key])
+    assert back.modes == norm.modes and back.modes["tactile"] == "robust_abs"
