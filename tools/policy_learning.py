@@ -167,6 +167,123 @@ def evaluate(ckpt: Path, label: str, force_control: bool, seeds: list[int], out:
     return trials
 
 
+class ApproachProbe:
+    """How close do the fingers get to an object? Per call: the smallest surface distance (m, by
+    ``mj_geomDistance``, capped at ``distmax``) between the collision geoms of the hand's fingertip
+    links (``hand.tip_bodies``) and those of ``body``, and how far (m) the body has risen above its
+    height at the first call."""
+
+    def __init__(self, model, body: str, tip_bodies, distmax: float = 1.0):
+        def geoms(bodies):
+            ids = {model.body(b).id for b in bodies}
+            return [g for g in range(model.ngeom) if int(model.geom_bodyid[g]) in ids
+                    and (model.geom_contype[g] or model.geom_conaffinity[g])]
+
+        self.bid, self.distmax = model.body(body).id, float(distmax)
+        self.tips, self.obj = geoms(tip_bodies), geoms([body])
+        if not self.tips or not self.obj:
+            raise ValueError(f"no collision geoms on the fingertips or on {body!r}")
+        self.z0: float | None = None
+        self._fromto = np.zeros(6)
+
+    def __call__(self, model, data) -> tuple[float, float]:
+        import mujoco
+
+        z = float(data.xpos[self.bid][2])
+        self.z0 = z if self.z0 is None else self.z0
+        gap = min(mujoco.mj_geomDistance(model, data, a, b, self.distmax, self._fromto)
+                  for a in self.tips for b in self.obj)
+        return float(gap), z - self.z0
+
+
+def approach(ckpt: Path, label: str, force_control: bool, seeds: list[int], out: Path, max_s: float | None,
+             body: str) -> list:
+    """The rollouts of :func:`evaluate` again (same seeds, same sampling noise), recording every
+    step's :class:`ApproachProbe` reading; cached in ``out/approach/<label>/<seed>.npz``."""
+    import torch
+
+    import benchmark.env as E
+    from policies.checkpoint import load_policy
+    from policies.ensembling import TemporalEnsembler
+    from policies.rollout import run_policy_episodes
+
+    torch.set_num_threads(1)
+    adir = out / "approach" / label
+    adir.mkdir(parents=True, exist_ok=True)
+    todo = [s for s in seeds if not (adir / f"{s}.npz").exists()]
+    if todo:
+        policy = load_policy(ckpt)
+        meta = policy.checkpoint_info["metadata"]
+        envs = [E.make(meta["task"], hand=meta["hand"], height=meta["height"], width=meta["width"],
+                       force_control=force_control) for _ in todo]
+        records: list[list] = [[] for _ in todo]
+        for env, rec in zip(envs, records):
+            probe = ApproachProbe(env.world.model, body, env.world.hand.tip_bodies)
+
+            def step(action, _env=env, _step=env.step, _rec=rec, _probe=probe):
+                res = _step(action)
+                _rec.append(_probe(_env.world.model, _env.world.data))
+                return res
+
+            env.step = step
+        limit = max_s or envs[0].task.params.max_duration_s
+        runs = run_policy_episodes(envs, policy, "full" if force_control else "no_force_control", todo,
+                                   max_steps=int(round(limit * 10)),
+                                   make_ensembler=lambda: TemporalEnsembler.from_adaptation_rate(-0.01))
+        for env in envs:
+            env.close()
+        for seed, r, rec in zip(todo, runs, records):
+            a = np.asarray(rec, dtype=np.float64).reshape(-1, 2)
+            np.savez_compressed(adir / f"{seed}.npz", gap=a[:, 0], rise=a[:, 1], success=r["success"])
+            log(f"approach {label} seed {seed}: closest {a[:, 0].min() * 1e3:.1f} mm, "
+                f"rise {a[:, 1].max() * 1e3:.1f} mm")
+    rows = []
+    for seed in seeds:
+        z = np.load(adir / f"{seed}.npz")
+        rows.append({"seed": int(seed), "gap": z["gap"], "rise": z["rise"]})
+    return rows
+
+
+def demo_approach(store_path: Path, task: str, hand: str, body: str, demo_seeds: range) -> list:
+    """:class:`ApproachProbe` on the recorded demonstrations (each frame's ``qpos`` replayed with
+    ``mj_forward``): what closest approach and lift a successful grasp shows."""
+    import mujoco
+
+    import benchmark.env as E
+    from benchmark.dataset import EpisodeStore
+
+    src = EpisodeStore.open(store_path)
+    env = E.make(task, hand=hand, render=False)
+    m, d = env.world.model, env.world.data
+    rows = []
+    for i in src.indices(success_only=True):
+        seed = int(src.episode_meta(i)["seed"])
+        if seed not in demo_seeds:
+            continue
+        arrays, _ = src.training_arrays(["qpos"], indices=[i])
+        probe = ApproachProbe(m, body, env.world.hand.tip_bodies)
+        rec = []
+        for q in arrays["qpos"]:
+            d.qpos[:] = q
+            mujoco.mj_forward(m, d)
+            rec.append(probe(m, d))
+        a = np.asarray(rec, dtype=np.float64).reshape(-1, 2)
+        rows.append({"seed": seed, "gap": a[:, 0], "rise": a[:, 1]})
+    env.close()
+    return rows
+
+
+def approach_summary(rows: list, touch_m: float = 0.005) -> dict:
+    closest = np.array([r["gap"].min() for r in rows])
+    rise = np.array([r["rise"].max() for r in rows])
+    return {"closest_mm_median": float(np.median(closest) * 1e3), "closest_mm_min": float(closest.min() * 1e3),
+            "start_gap_mm_median": float(np.median([r["gap"][0] for r in rows]) * 1e3),
+            f"within_{touch_m * 1e3:g}mm": int((closest < touch_m).sum()), "trials": len(rows),
+            "max_rise_mm_median": float(np.median(rise) * 1e3),
+            "per_trial": [{"seed": r["seed"], "closest_mm": float(c * 1e3), "closest_step": int(np.argmin(r["gap"])),
+                           "max_rise_mm": float(z * 1e3)} for r, c, z in zip(rows, closest, rise)]}
+
+
 def summary(trials: list) -> dict:
     reasons: dict[str, int] = {}
     for t in trials:
@@ -207,6 +324,9 @@ def main(argv=None) -> dict:
     ap.add_argument("--max-s", type=float, default=None, help="trial time limit (default: the task's)")
     ap.add_argument("--force-threshold", type=float, default=0.5, help="N; contact = predicted force above it")
     ap.add_argument("--skip-force", action="store_true", help="skip the no_force_control evaluation")
+    ap.add_argument("--approach-body", default=None,
+                    help="also rerun the trained and 0-step rollouts recording the fingertips' closest distance "
+                         "to this body and its lift (and the same on the demos), e.g. bottle")
     ap.add_argument("--out", default="runs/policy_learning")
     args = ap.parse_args(argv)
 
@@ -263,6 +383,19 @@ def main(argv=None) -> dict:
     }
     res["force_tracking"] = {k: tracking(v, args.force_threshold) for k, v in evals.items()
                              if k in ("trained", "trained_no_force_control")}
+    if args.approach_body:
+        body = args.approach_body
+        rows = {"demos": demo_approach(store, args.task, args.hand, body, demo_seeds),
+                "trained": approach(Path(res["train"]["checkpoint"]), f"{tag}_{args.steps}", True, seeds, out,
+                                    args.max_s, body),
+                "untrained": approach(Path(res["train_0"]["checkpoint"]), f"{tag}_0", True, seeds, out, args.max_s,
+                                      body)}
+        res["approach"] = {"body": body, **{k: approach_summary(v) for k, v in rows.items()}}
+        for k, v in res["approach"].items():
+            if k != "body":
+                log(f"approach {k}: closest {v['closest_mm_median']:.1f} mm median (start "
+                    f"{v['start_gap_mm_median']:.1f}), {v['within_5mm']}/{v['trials']} within 5 mm, "
+                    f"lift {v['max_rise_mm_median']:.1f} mm median")
     res["wall_s"] = time.perf_counter() - t_start
     (out / "results.json").write_text(json.dumps(res, indent=2, default=float))
     for k, v in res["eval"].items():
