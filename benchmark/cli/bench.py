@@ -20,9 +20,15 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
+    import signal
+
     from benchmark.pipeline import run_bench
     from benchmark.pipeline.bench import make_executor
 
+    def _terminate(signum, frame):   # `kill PID` stops the workers too, like Ctrl-C (finished jobs stay)
+        raise KeyboardInterrupt(f"signal {signum}")
+
+    signal.signal(signal.SIGTERM, _terminate)
     kw = {"address": args.address} if args.executor == "ray" else {}
     ex = make_executor(args.executor, args.workers, **kw)
     summary = run_bench(args.profile, out=args.out, executor=ex,

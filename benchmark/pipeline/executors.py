@@ -189,9 +189,26 @@ def describe_exit(code: int | None) -> str:
     return f"exit code {code}"
 
 
-def _worker_main(conn, threads: int) -> None:
+def _exit_when_orphaned(parent: int, period_s: float = 0.5) -> None:
+    """Daemon thread of a worker: if the scheduler dies without stopping it (SIGKILL, a crash),
+    exit at once instead of finishing the current job for nobody; the job's ``.work`` folder stays
+    and the next run resumes it."""
+    import threading
+
+    def watch():
+        while True:
+            time.sleep(period_s)
+            if os.getppid() != parent:
+                os._exit(3)
+
+    threading.Thread(target=watch, name="orphan-watchdog", daemon=True).start()
+
+
+def _worker_main(conn, threads: int, parent: int | None = None) -> None:
     """A local worker process: runs the jobs it is sent, one at a time, until told to stop."""
     _worker_init(threads)
+    if parent is not None:
+        _exit_when_orphaned(parent)
     while True:
         try:
             msg = conn.recv()
@@ -202,6 +219,8 @@ def _worker_main(conn, threads: int) -> None:
         r = _run_in_worker(*msg)
         try:
             conn.send(r)
+        except (BrokenPipeError, EOFError, ConnectionError):   # the scheduler is gone
+            return
         except Exception as exc:  # noqa: BLE001 - an unpicklable result
             conn.send({"ok": False, "error": f"result could not be sent back: {type(exc).__name__}: {exc}"})
 
@@ -209,7 +228,7 @@ def _worker_main(conn, threads: int) -> None:
 class _Worker:
     def __init__(self, ctx, threads: int):
         self.conn, child = ctx.Pipe()
-        self.proc = ctx.Process(target=_worker_main, args=(child, threads), name="kinedex-worker")
+        self.proc = ctx.Process(target=_worker_main, args=(child, threads, os.getpid()), name="kinedex-worker")
         self.proc.start()
         child.close()
         self.job: Job | None = None

@@ -83,3 +83,42 @@ def test_a_job_that_always_kills_its_worker_fails_after_the_retry_bound(tmp_path
     assert set(out.failed) == {"k"} and "SIGKILL" in out.failed["k"] and "after 1 retries" in out.failed["k"]
     assert set(out.skipped) == {"after"} and set(out.done) == {"other"}
     assert ds.started(tmp_path).count("k") == 2
+
+
+def test_workers_exit_when_the_scheduler_is_killed(tmp_path):
+    """SIGKILL of the scheduler alone (no process group): its worker stops its job at once rather
+    than finishing it for nobody; the job's work folder stays for the next run."""
+    import os
+    import signal
+    import subprocess
+    import time
+    from pathlib import Path
+
+    script = f"""
+import importlib.util, sys
+spec = importlib.util.spec_from_file_location("kinedex_pipeline_test_stages", {str(Path(ds.__file__))!r})
+ds = importlib.util.module_from_spec(spec); sys.modules[spec.name] = ds; spec.loader.exec_module(ds)
+from pathlib import Path
+from benchmark.pipeline.executors import LocalExecutor
+jobs = ds.graph(ds.job("long", Path({str(tmp_path)!r}), 1, sleep=60))
+LocalExecutor(workers=1).run({str(tmp_path / "run")!r}, jobs, progress=False)
+"""
+    proc = subprocess.Popen([sys.executable, "-c", script], start_new_session=True)
+    t = time.time()
+    while not ds.started(tmp_path) and time.time() - t < 60:
+        time.sleep(0.1)
+    assert ds.started(tmp_path) == ["long"], "the job never started"
+    worker = ds.calls(tmp_path)[0][3]
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    t = time.time()
+    while time.time() - t < 10:
+        try:
+            os.kill(worker, 0)
+        except ProcessLookupError:
+            break
+        time.sleep(0.1)
+    else:
+        os.kill(worker, signal.SIGKILL)
+        raise AssertionError("the orphaned worker kept running its job")
+    assert list((tmp_path / "run" / "jobs").glob("*/*.work")), "the interrupted job's work folder is kept"
