@@ -25,6 +25,20 @@ Measured (2-core machine, 1 thread, 20 demos, 1734 samples, batch 32, ~0.24 s/st
 on seeds 1000-1009 (all timeouts, no fingertip contact): DDIM samples from the trained network
 still average between the demos' modes (grip force ~1.4 N where the demos hold 0 or 2.9 N), even
 on training observations - its conditioning at high noise levels is not learned yet.
+
+Rerun after the conditioning fixes (image keypoints projected without a ReLU, tactile scaled per
+channel by its 99th in-contact percentile), same command with ``--out runs/policy_learning_v2``
+(demo store copied): loss 1.05 -> 0.035 (mean of the first / last 20 steps), still 0/10 trained
+(10 timeouts), 0/10 untrained (9 timeouts, 1 tipped), 0/10 trained without force control; no
+fingertip contact in any trial, so force tracking has no contact steps (predicted thumb force
+~1.8 N throughout, sensed 0). ``--approach-body bottle``: the trained hand closes from ~320 mm to
+24-68 mm of the bottle (median 45 mm) and stops there, no closer than the 0-step policy's flailing
+(median 31 mm, min 7 mm); the demos touch it (-0.4 mm) and lift it 69 mm. On 48 training windows
+the network's one-step x0 estimate beats the mean action (normalised MSE 0.354) up to t = 70 of 100
+(0.002 at t = 10, 0.10 at t = 70, worse with another window's conditioning) but not at t = 90
+(1.02, conditioning-blind), and full 16-step DDIM samples (fixed noise) miss their own demo chunk
+(MSE 0.42) and barely vary across windows (std 0.08 vs the demos' 0.40): the high-noise steps that
+pick the mode are not learned after 3000 steps (~55 epochs).
 """
 
 from __future__ import annotations
