@@ -40,11 +40,11 @@ def run_bench(profile: str = "quick", out: str | Path | None = None, workers: in
 
     for c in set(prof.collectors + prof.tvk_collectors + (prof.policy_collector,)):
         COLLECTORS.get(c)
-    run_dir = Path(out or f"runs/{prof.name}")
-    run_dir.mkdir(parents=True, exist_ok=True)
     plan = build_plan(prof)
     if only:
-        plan = restrict(plan, only)
+        plan = restrict(plan, only)   # unknown stage -> clear error, before anything is written
+    run_dir = Path(out or f"runs/{prof.name}")
+    run_dir.mkdir(parents=True, exist_ok=True)
     ex = executor if isinstance(executor, Executor) else make_executor(executor, workers)
     log(f"kinedex-bench: profile {prof.name}, {len(plan.jobs)} jobs, run dir {run_dir}, "
         f"executor {ex.name} ({getattr(ex, 'workers', '?')} workers)")
