@@ -96,3 +96,24 @@ def test_task_resources(cluster):
     assert b.options(Job("c", "collect", {}, resources={"cpu": 8}))["num_cpus"] == 2, "clamped to the largest node"
     assert b.options(train)["max_retries"] == 2 and b.options(train)["retry_exceptions"] is False
     json.dumps(b.options(train))
+
+
+def test_smoke_profile_on_ray_gives_the_local_trials_table(cluster, tmp_path):
+    """The real benchmark (smoke profile: collect, preprocess, quality, train, eval on both
+    studies) on the 2-CPU Ray cluster and on the local executor: same seeds, same trials table."""
+    import pandas as pd
+
+    from benchmark.pipeline import run_bench
+
+    quiet = dict(progress=False, log=lambda m: None)
+    on_ray = run_bench("smoke", out=tmp_path / "ray", executor=RayExecutor(), **quiet)
+    local = run_bench("smoke", out=tmp_path / "local", executor=LocalExecutor(workers=2), **quiet)
+    assert on_ray["failed"] == local["failed"] == 0 and on_ray["done"] == local["done"] == on_ray["jobs"]
+
+    def trials(run):
+        t = pd.read_csv(run / "results" / "trials.csv").drop(columns=["duration_s"])
+        return t.sort_values("trial_id").reset_index(drop=True)
+
+    ray_t, local_t = trials(tmp_path / "ray"), trials(tmp_path / "local")
+    assert len(ray_t) > 0 and {"collection", "policy"} <= set(ray_t.study)
+    pd.testing.assert_frame_equal(ray_t, local_t)
