@@ -137,11 +137,11 @@ def train(trainer, label: str, report_every: int = 50) -> dict:
     }
 
 
-def evaluate(ckpt: Path, label: str, force_control: bool, seeds: list[int], out: Path, max_s: float | None,
-             batch: int = 10) -> list:
-    """Trials of one checkpoint on ``seeds`` as the eval stage runs them (``run_policy_episodes``:
-    one env per trial, stepped in lockstep, batched DDIM sampling with each trial's own seeded
-    noise); cached per seed in ``out/traces/<label>/<seed>.npz``."""
+def _rollouts(ckpt: Path, force_control: bool, seeds: list[int], max_s: float | None, batch: int,
+              instrument=None) -> list[dict]:
+    """``run_policy_episodes`` of one checkpoint on ``seeds`` in lockstep blocks of ``batch`` (one env
+    per trial, batched DDIM sampling, each trial's own seeded noise), as the eval stage runs them;
+    ``instrument(env)`` may wrap each env before its block runs. Results in seed order."""
     import torch
 
     import benchmark.env as E
@@ -150,29 +150,40 @@ def evaluate(ckpt: Path, label: str, force_control: bool, seeds: list[int], out:
     from policies.rollout import run_policy_episodes
 
     torch.set_num_threads(1)
+    policy = load_policy(ckpt)
+    meta = policy.checkpoint_info["metadata"]
+    variant = "full" if force_control else "no_force_control"
+    runs = []
+    for b in range(0, len(seeds), batch):
+        block = seeds[b : b + batch]
+        envs = [E.make(meta["task"], hand=meta["hand"], height=meta["height"], width=meta["width"],
+                       force_control=force_control) for _ in block]
+        for env in envs:
+            if instrument is not None:
+                instrument(env)
+        limit = max_s or envs[0].task.params.max_duration_s
+        t0 = time.perf_counter()
+        runs += run_policy_episodes(envs, policy, variant, block, max_steps=int(round(limit * 10)),
+                                    make_ensembler=lambda: TemporalEnsembler.from_adaptation_rate(-0.01))
+        for env in envs:
+            env.close()
+        log(f"{variant}: {len(block)} trials in {time.perf_counter() - t0:.0f} s wall")
+    return runs
+
+
+def evaluate(ckpt: Path, label: str, force_control: bool, seeds: list[int], out: Path, max_s: float | None,
+             batch: int = 10) -> list:
+    """Trials of one checkpoint on ``seeds`` (:func:`_rollouts`); cached per seed in
+    ``out/traces/<label>/<seed>.npz``."""
     tdir = out / "traces" / label
     tdir.mkdir(parents=True, exist_ok=True)
     todo = [s for s in seeds if not (tdir / f"{s}.npz").exists()]
     if todo:
-        policy = load_policy(ckpt)
-        meta = policy.checkpoint_info["metadata"]
-        variant = "full" if force_control else "no_force_control"
-        for b in range(0, len(todo), batch):
-            block = todo[b : b + batch]
-            envs = [E.make(meta["task"], hand=meta["hand"], height=meta["height"], width=meta["width"],
-                           force_control=force_control) for _ in block]
-            limit = max_s or envs[0].task.params.max_duration_s
-            t0 = time.perf_counter()
-            runs = run_policy_episodes(envs, policy, variant, block, max_steps=int(round(limit * 10)),
-                                       make_ensembler=lambda: TemporalEnsembler.from_adaptation_rate(-0.01))
-            for env in envs:
-                env.close()
-            for seed, r in zip(block, runs):
-                reason = r["failure_reason"] or ""
-                np.savez_compressed(tdir / f"{seed}.npz", success=r["success"], reason=reason, steps=r["steps"],
-                                    predicted=r["predicted_force"], sensed=r["sensed_force"])
-                log(f"eval {label} seed {seed}: {'success' if r['success'] else reason} after {r['steps']} steps")
-            log(f"eval {label}: {len(block)} trials in {time.perf_counter() - t0:.0f} s wall")
+        for seed, r in zip(todo, _rollouts(ckpt, force_control, todo, max_s, batch)):
+            reason = r["failure_reason"] or ""
+            np.savez_compressed(tdir / f"{seed}.npz", success=r["success"], reason=reason, steps=r["steps"],
+                                predicted=r["predicted_force"], sensed=r["sensed_force"])
+            log(f"eval {label} seed {seed}: {'success' if r['success'] else reason} after {r['steps']} steps")
     trials = []
     for seed in seeds:
         z = np.load(tdir / f"{seed}.npz", allow_pickle=False)
@@ -211,41 +222,27 @@ class ApproachProbe:
 
 
 def approach(ckpt: Path, label: str, force_control: bool, seeds: list[int], out: Path, max_s: float | None,
-             body: str) -> list:
-    """The rollouts of :func:`evaluate` again (same seeds, same sampling noise), recording every
-    step's :class:`ApproachProbe` reading; cached in ``out/approach/<label>/<seed>.npz``."""
-    import torch
-
-    import benchmark.env as E
-    from policies.checkpoint import load_policy
-    from policies.ensembling import TemporalEnsembler
-    from policies.rollout import run_policy_episodes
-
-    torch.set_num_threads(1)
+             body: str, batch: int = 10) -> list:
+    """The rollouts of :func:`evaluate` again (same seeds, same blocks, same sampling noise),
+    recording every step's :class:`ApproachProbe` reading; cached in ``out/approach/<label>/<seed>.npz``."""
     adir = out / "approach" / label
     adir.mkdir(parents=True, exist_ok=True)
     todo = [s for s in seeds if not (adir / f"{s}.npz").exists()]
     if todo:
-        policy = load_policy(ckpt)
-        meta = policy.checkpoint_info["metadata"]
-        envs = [E.make(meta["task"], hand=meta["hand"], height=meta["height"], width=meta["width"],
-                       force_control=force_control) for _ in todo]
-        records: list[list] = [[] for _ in todo]
-        for env, rec in zip(envs, records):
-            probe = ApproachProbe(env.world.model, body, env.world.hand.tip_bodies)
+        records: list[list] = []
 
-            def step(action, _env=env, _step=env.step, _rec=rec, _probe=probe):
+        def instrument(env):
+            probe, rec = ApproachProbe(env.world.model, body, env.world.hand.tip_bodies), []
+            records.append(rec)
+
+            def step(action, _step=env.step):
                 res = _step(action)
-                _rec.append(_probe(_env.world.model, _env.world.data))
+                rec.append(probe(env.world.model, env.world.data))
                 return res
 
             env.step = step
-        limit = max_s or envs[0].task.params.max_duration_s
-        runs = run_policy_episodes(envs, policy, "full" if force_control else "no_force_control", todo,
-                                   max_steps=int(round(limit * 10)),
-                                   make_ensembler=lambda: TemporalEnsembler.from_adaptation_rate(-0.01))
-        for env in envs:
-            env.close()
+
+        runs = _rollouts(ckpt, force_control, todo, max_s, batch, instrument)
         for seed, r, rec in zip(todo, runs, records):
             a = np.asarray(rec, dtype=np.float64).reshape(-1, 2)
             np.savez_compressed(adir / f"{seed}.npz", gap=a[:, 0], rise=a[:, 1], success=r["success"])
