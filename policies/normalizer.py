@@ -3,7 +3,10 @@
 Modes (default chosen from the key name by :func:`default_mode`):
 * ``minmax``   per element of the trailing shape, [min, max] -> [-1, 1] (actions, poses, joints);
   a dimension whose range is below ``range_eps`` keeps scale 1 and is centred on 0 (no NaN/inf),
-  as Diffusion Policy's ``SingleFieldLinearNormalizer`` does;
+  as Diffusion Policy's ``SingleFieldLinearNormalizer`` does. ``min_range`` (per key, in the key's
+  units) widens a narrower range symmetrically about its midpoint: a joint the demos hold still
+  within 1 mrad would otherwise get a scale of ~2000, and the few mrad a rollout deviates by become
+  inputs of 10 or more, far outside the [-1, 1] the network was trained on;
 * ``robust_abs`` per channel of the last axis (tactile: normal / 2 tangential), x / q, with q the
   ``abs_percentile`` (99th) percentile of the |x| above ``active_eps`` ("in contact": the contact
   solver leaves ~1e-8 N dust on untouched taxels), at least ``abs_floor``; no offset, so "no contact"
@@ -51,6 +54,7 @@ class Normalizer:
         abs_percentile: float = 99.0,
         active_eps: float = 1e-6,
         abs_floor: float = 1e-3,
+        min_range: Mapping[str, float] | None = None,
     ) -> Normalizer:
         keys = list(arrays) if keys is None else list(keys)
         all_modes, scale, offset = {}, {}, {}
@@ -80,6 +84,10 @@ class Normalizer:
             else:  # minmax
                 x = np.asarray(arrays[key], dtype=np.float64)
                 lo, hi = x.min(axis=0), x.max(axis=0)
+                floor = float((min_range or {}).get(key, 0.0))
+                if floor > 0:
+                    mid, half = (lo + hi) / 2, np.maximum(hi - lo, floor) / 2
+                    lo, hi = mid - half, mid + half
                 rng = hi - lo
                 flat = rng < range_eps
                 s = 2.0 / np.where(flat, 2.0, rng)  # -> scale 1 on flat dims

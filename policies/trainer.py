@@ -106,7 +106,8 @@ class Trainer:
         self.steps_per_epoch = max(1, len(self.dataset) // cfg.batch_size)
         self.total_steps = cfg.max_steps if cfg.max_steps is not None else cfg.num_epochs * self.steps_per_epoch
         torch.manual_seed(self.seed)
-        normalizer = Normalizer.from_arrays({k: self.dataset.arrays[k] for k in (*cfg.obs_keys, "action")})
+        normalizer = Normalizer.from_arrays({k: self.dataset.arrays[k] for k in (*cfg.obs_keys, "action")},
+                                            min_range={k: cfg.proprio_min_range for k in cfg.proprio_keys})
         self.policy = DiffusionPolicy(cfg, normalizer).to(self.device)
         self.optimizer = torch.optim.AdamW(
             self.policy.parameters(), lr=cfg.lr, betas=tuple(cfg.betas), weight_decay=cfg.weight_decay

@@ -329,6 +329,8 @@ def main(argv=None) -> dict:
     ap.add_argument("--batch-size", type=int, default=32)
     ap.add_argument("--lr", type=float, default=None, help="default: the preset's")
     ap.add_argument("--warmup-steps", type=int, default=50)
+    ap.add_argument("--prediction-type", default=None, choices=("epsilon", "sample"), help="default: the preset's")
+    ap.add_argument("--proprio-min-range", type=float, default=None, help="default: the preset's")
     ap.add_argument("--train-seed", type=int, default=0)
     ap.add_argument("--trials", type=int, default=10)
     ap.add_argument("--eval-seed", type=int, default=1000)
@@ -360,11 +362,13 @@ def main(argv=None) -> dict:
 
     over = {"image_shape": (args.height, args.width), "batch_size": args.batch_size,
             "warmup_steps": args.warmup_steps}
-    if args.lr is not None:
-        over["lr"] = args.lr
+    for name in ("lr", "prediction_type", "proprio_min_range"):
+        if getattr(args, name) is not None:
+            over[name] = getattr(args, name)
     cfg = make_config(args.preset, **over)
     demo_seeds = range(args.demo_seed, args.demo_seed + args.demos)
-    tag = f"{args.preset}_b{args.batch_size}_lr{cfg.lr:g}_s{args.train_seed}"
+    tag = (f"{args.preset}_b{args.batch_size}_lr{cfg.lr:g}_s{args.train_seed}_{cfg.prediction_type}"
+           f"_mr{cfg.proprio_min_range:g}")
     trained = make_trainer(store, out / f"train_{tag}_{args.steps}", cfg, args.steps, args.train_seed, demo_seeds)
     res["config"] = {k: v for k, v in trained.config.to_dict().items()}
     res["params"] = int(sum(p.numel() for p in trained.policy.parameters()))

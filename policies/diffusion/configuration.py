@@ -37,6 +37,7 @@ class DiffusionConfig:
     beta_schedule: str = "squaredcos_cap_v2"
     clip_sample: bool = True
     clip_sample_range: float = 1.0
+    prediction_type: str = "epsilon"  # "epsilon" (DP default) | "sample" (x0); see schedulers.DDIMScheduler
     # conditional 1-D U-Net
     down_dims: tuple[int, ...] = (256, 512, 1024)
     kernel_size: int = 5
@@ -63,6 +64,9 @@ class DiffusionConfig:
     proprio_keys: tuple[str, ...] = ("ee_pose", "hand_qpos")
     action_dim: int | None = None
     proprio_dim: int | None = None
+    # smallest range (key units: m, rad) min-max normalisation gives a proprioceptive dimension, so
+    # a joint the demos held still maps rollout jitter of a few mrad to ~0.1, not to 10+
+    proprio_min_range: float = 0.05
     # optimisation
     lr: float = 1e-4
     betas: tuple[float, float] = (0.95, 0.999)
@@ -94,6 +98,8 @@ class DiffusionConfig:
             )
         if self.lr_scheduler not in ("cosine", "constant"):
             raise ValueError(f"lr_scheduler must be 'cosine' or 'constant', got {self.lr_scheduler!r}")
+        if self.prediction_type not in ("epsilon", "sample"):
+            raise ValueError(f"prediction_type must be 'epsilon' or 'sample', got {self.prediction_type!r}")
         if not 1 <= self.n_action_steps <= self.action_horizon:
             raise ValueError("need 1 <= n_action_steps <= action_horizon")
 

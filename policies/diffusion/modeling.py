@@ -52,7 +52,8 @@ class DiffusionPolicy(nn.Module, Policy):
             config.down_dims, config.kernel_size, config.n_groups,
         )  # fmt: skip
         self.scheduler = DDIMScheduler(
-            config.num_train_timesteps, config.beta_schedule, config.clip_sample, config.clip_sample_range
+            config.num_train_timesteps, config.beta_schedule, config.clip_sample, config.clip_sample_range,
+            config.prediction_type,
         )
         self._generator: torch.Generator | None = None
         self._generators: list[torch.Generator] = []
@@ -83,14 +84,15 @@ class DiffusionPolicy(nn.Module, Policy):
 
     # --- training ----------------------------------------------------------------------------------
     def compute_loss(self, batch: Mapping[str, torch.Tensor], generator: torch.Generator | None = None) -> torch.Tensor:
-        """Epsilon-prediction MSE on a batch; ``generator`` (on the CPU) fixes noise and steps."""
+        """MSE of the network's noise (or clean-chunk, per ``prediction_type``) prediction on a batch;
+        ``generator`` (on the CPU) fixes noise and steps."""
         cond = self.encode_obs(batch)
         action = self.normalizer.normalize("action", batch["action"].to(self.device))  # (B, Ta, A)
         b = action.shape[0]
         noise = torch.randn(action.shape, generator=generator).to(self.device)
         t = torch.randint(0, self.scheduler.num_train_timesteps, (b,), generator=generator).to(self.device)
         pred = self.unet(self.scheduler.add_noise(action, noise, t), t, cond)
-        return F.mse_loss(pred, noise)
+        return F.mse_loss(pred, self.scheduler.target(action, noise))
 
     # --- inference ---------------------------------------------------------------------------------
     @torch.no_grad()
@@ -105,8 +107,8 @@ class DiffusionPolicy(nn.Module, Policy):
         x = noise.to(self.device)
         self.scheduler.set_timesteps(cfg.num_inference_steps)
         for t in self.scheduler.timesteps:
-            eps = self.unet(x, torch.full((b,), int(t), device=self.device), cond)
-            x = self.scheduler.step(eps, int(t), x)
+            pred = self.unet(x, torch.full((b,), int(t), device=self.device), cond)
+            x = self.scheduler.step(pred, int(t), x)
         return self.normalizer.unnormalize("action", x)
 
     def stack_history(self, obs_history: Sequence[Mapping[str, np.ndarray]] | Mapping[str, np.ndarray]) -> dict:

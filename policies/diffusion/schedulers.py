@@ -5,7 +5,7 @@ needs - ``add_noise`` (forward process, training) and a deterministic DDIM step 
 100 steps) - are ~60 lines, whereas the library would add a heavy dependency tree (and its version
 churn) to a benchmark that must install offline next to a pinned torch. The maths matches
 ``diffusers``' ``DDPMScheduler``/``DDIMScheduler`` with ``beta_schedule="squaredcos_cap_v2"``,
-``prediction_type="epsilon"``, ``clip_sample=True``, ``set_alpha_to_one=True``, ``steps_offset=0``,
+``prediction_type="epsilon"`` or ``"sample"``, ``clip_sample=True``, ``set_alpha_to_one=True``, ``steps_offset=0``,
 ``timestep_spacing="leading"`` and ``eta=0``.
 """
 
@@ -30,7 +30,16 @@ def squaredcos_cap_v2_betas(num_timesteps: int, max_beta: float = 0.999) -> torc
 
 
 class DDIMScheduler:
-    """Training-time noising (DDPM forward process) and DDIM reverse steps, epsilon prediction."""
+    """Training-time noising (DDPM forward process) and DDIM reverse steps.
+
+    ``prediction_type``: what the network predicts - ``"epsilon"`` (the noise, Diffusion Policy's
+    default) or ``"sample"`` (the clean chunk x0, DP's other option). They differ in how the loss
+    weighs noise levels: an epsilon error at step t is an x0 error scaled by sqrt(abar/(1-abar)),
+    so at the high-noise steps that choose the mode (abar_90 ~ 0.02) the conditioning earns an
+    epsilon model ~50x less loss than a sample model.
+    """
+
+    PREDICTION_TYPES = ("epsilon", "sample")
 
     def __init__(
         self,
@@ -38,7 +47,11 @@ class DDIMScheduler:
         beta_schedule: str = "squaredcos_cap_v2",
         clip_sample: bool = True,
         clip_sample_range: float = 1.0,
+        prediction_type: str = "epsilon",
     ):
+        if prediction_type not in self.PREDICTION_TYPES:
+            raise ValueError(f"prediction_type must be one of {self.PREDICTION_TYPES}, got {prediction_type!r}")
+        self.prediction_type = prediction_type
         if beta_schedule != "squaredcos_cap_v2":
             raise ValueError(f"only 'squaredcos_cap_v2' is implemented, got {beta_schedule!r}")
         self.num_train_timesteps = num_train_timesteps
@@ -63,13 +76,21 @@ class DDIMScheduler:
         self.timesteps = torch.arange(num_inference_steps - 1, -1, -1) * ratio
         return self.timesteps
 
-    def step(self, eps: torch.Tensor, t: int, x_t: torch.Tensor) -> torch.Tensor:
-        """One deterministic DDIM step x_t -> x_{t - T/n} given the predicted noise ``eps``."""
+    def target(self, x0: torch.Tensor, noise: torch.Tensor) -> torch.Tensor:
+        """What the network is trained to output for ``x0`` noised with ``noise``."""
+        return noise if self.prediction_type == "epsilon" else x0
+
+    def step(self, pred: torch.Tensor, t: int, x_t: torch.Tensor) -> torch.Tensor:
+        """One deterministic DDIM step x_t -> x_{t - T/n} given the network output ``pred``
+        (noise or clean sample, per ``prediction_type``)."""
         t = int(t)
         prev_t = t - self.num_train_timesteps // self.num_inference_steps
         abar_t = float(self.alphas_cumprod[t])
         abar_prev = float(self.alphas_cumprod[prev_t]) if prev_t >= 0 else 1.0
-        x0 = (x_t - math.sqrt(1 - abar_t) * eps) / math.sqrt(abar_t)
+        if self.prediction_type == "epsilon":
+            eps, x0 = pred, (x_t - math.sqrt(1 - abar_t) * pred) / math.sqrt(abar_t)
+        else:  # as diffusers: the direction uses the noise implied by the unclipped sample
+            x0, eps = pred, (x_t - math.sqrt(abar_t) * pred) / math.sqrt(1 - abar_t)
         if self.clip_sample:
             x0 = x0.clamp(-self.clip_sample_range, self.clip_sample_range)
         return math.sqrt(abar_prev) * x0 + math.sqrt(1 - abar_prev) * eps

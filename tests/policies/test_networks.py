@@ -106,3 +106,18 @@ def test_ddim_with_oracle_noise_recovers_the_clean_sample():
         eps = (x - math.sqrt(a) * x0) / math.sqrt(1 - a)  # the ideal denoiser
         x = s.step(eps, int(t), x)
     assert torch.allclose(x, x0, atol=1e-4)
+
+
+def test_ddim_with_oracle_sample_recovers_the_clean_sample():
+    s = DDIMScheduler(100, clip_sample=True, prediction_type="sample")
+    s.set_timesteps(16)
+    x0 = torch.rand(2, 16, 5) * 1.6 - 0.8
+    x = torch.randn(2, 16, 5)
+    for t in s.timesteps:
+        x = s.step(x0, int(t), x)  # the ideal x0-predictor
+    assert torch.allclose(x, x0, atol=1e-4)
+    assert torch.equal(s.target(x0, x), x0)
+    eps_s = DDIMScheduler(100)
+    assert torch.equal(eps_s.target(x0, x), x)
+    with pytest.raises(ValueError, match="epsilon"):
+        DDIMScheduler(100, prediction_type="v_prediction")

@@ -1,4 +1,5 @@
 import numpy as np
+import pytest
 import torch
 
 from policies.normalizer import Normalizer
@@ -90,3 +91,22 @@ def test_state_dict_round_trip(make_buffer, tmp_path):
         assert torch.equal(back.normalize(key, x), norm.normalize(key, x))
         assert torch.equal(back.scale[key], norm.scale[key])
     assert back.modes == norm.modes and back.modes["tactile"] == "robust_abs"
+
+
+def test_min_range_widens_narrow_dims_about_their_midpoint():
+    x = np.zeros((10, 3), np.float32)
+    x[:, 0] = np.linspace(-2, 2, 10)              # wide: untouched
+    x[:, 1] = np.linspace(0.499, 0.501, 10)       # 2 mrad of jitter: would get scale 1000
+    x[:, 2] = 0.3                                  # constant
+    plain = Normalizer.from_arrays({"hand_qpos": x})
+    floored = Normalizer.from_arrays({"hand_qpos": x}, min_range={"hand_qpos": 0.05})
+    assert float(plain.scale["hand_qpos"][1]) == pytest.approx(1000.0, rel=1e-3)
+    assert float(floored.scale["hand_qpos"][1]) == pytest.approx(40.0, rel=1e-3)
+    assert float(floored.scale["hand_qpos"][0]) == pytest.approx(0.5)
+    # a rollout 5 mrad off the demos' posture stays near the trained range instead of reaching ~10
+    off = torch.tensor([[0.0, 0.506, 0.305]])
+    y = floored.normalize("hand_qpos", off)
+    assert abs(float(y[0, 1])) < 0.3 and abs(float(y[0, 2])) < 0.3
+    assert abs(float(plain.normalize("hand_qpos", off)[0, 1])) > 5
+    assert torch.allclose(floored.unnormalize("hand_qpos", floored.normalize("hand_qpos", torch.from_numpy(x))),
+                          torch.from_numpy(x), atol=1e-6)

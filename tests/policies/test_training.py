@@ -111,3 +111,17 @@ def test_hooks_epochs_and_checkpoint_hook(buffer, tmp_path):
     assert trainer.steps_per_epoch == 2 and result.step == 4 and result.epoch == 2
     assert [e["epoch"] for e in epochs] == [0, 1] and all(np.isfinite(e["mean_loss"]) for e in epochs)
     assert ckpts == [3, 4]
+
+
+@pytest.mark.parametrize("prediction_type", ["epsilon", "sample"])
+def test_trainer_floors_proprio_ranges_and_trains_either_target(prediction_type, make_buffer, tmp_path):
+    arrays, ends = make_buffer()
+    arrays["hand_qpos"][:, 3] = 0.2 + 1e-3 * np.sin(np.arange(len(arrays["hand_qpos"])))  # a joint held still
+    cfg = make_config("tiny", prediction_type=prediction_type, proprio_min_range=0.05)
+    trainer = Trainer(cfg, arrays, ends, tmp_path, max_steps=3, progress=False)
+    scale = trainer.policy.normalizer.scale
+    assert float(scale["hand_qpos"][3]) == pytest.approx(2 / 0.05, rel=1e-3)
+    result = trainer.train()
+    assert np.isfinite(result.losses).all()
+    policy = load_policy(trainer.checkpoint_path)
+    assert policy.config.prediction_type == prediction_type and policy.scheduler.prediction_type == prediction_type
