@@ -295,6 +295,47 @@ def approach_summary(rows: list, touch_m: float = 0.005) -> dict:
                            "max_rise_mm": float(z * 1e3)} for r, c, z in zip(rows, closest, rise)]}
 
 
+def demo_replay(store_path: Path, task: str, hand: str, demo_seeds: range, out: Path) -> dict:
+    """The force-control mechanism with a perfect policy: each successful demo's recorded action
+    sequence (EE pose, joint targets, fingertip normal forces) replayed open loop from its own
+    seed, with force control on (``full``) and off (``no_force_control``); the recorded forces
+    play the predicted ones. Trials cached in ``out/traces/replay_<fc|nofc>/<seed>.npz``."""
+    import benchmark.env as E
+    from benchmark.dataset import EpisodeStore
+
+    src = EpisodeStore.open(store_path)
+    idx = [i for i in src.indices(success_only=True) if int(src.episode_meta(i)["seed"]) in demo_seeds]
+    res = {}
+    for label, fc in (("replay_fc", True), ("replay_nofc", False)):
+        tdir = out / "traces" / label
+        tdir.mkdir(parents=True, exist_ok=True)
+        env = None
+        trials = []
+        for i in idx:
+            seed = int(src.episode_meta(i)["seed"])
+            f = tdir / f"{seed}.npz"
+            if not f.exists():
+                env = env or E.make(task, hand=hand, render=False, force_control=fc)
+                acts = src.training_arrays(["action"], indices=[i])[0]["action"]
+                env.reset(seed=seed)
+                sensed, status = [], "running"
+                for a in acts:
+                    _, _, term, trunc, info = env.step(a)
+                    sensed.append(info["fingertip_force"])
+                    status = info["status"]
+                    if term or trunc:
+                        break
+                np.savez_compressed(f, success=status == "success", reason=status, steps=len(sensed),
+                                    predicted=acts[: len(sensed), -5:], sensed=np.asarray(sensed))
+            z = np.load(f, allow_pickle=False)
+            trials.append({"seed": seed, "success": bool(z["success"]), "failure_reason": str(z["reason"]),
+                           "steps": int(z["steps"]), "predicted": z["predicted"], "sensed": z["sensed"]})
+        if env is not None:
+            env.close()
+        res[label] = trials
+    return res
+
+
 def summary(trials: list) -> dict:
     reasons: dict[str, int] = {}
     for t in trials:
@@ -331,6 +372,7 @@ def main(argv=None) -> dict:
     ap.add_argument("--warmup-steps", type=int, default=50)
     ap.add_argument("--prediction-type", default=None, choices=("epsilon", "sample"), help="default: the preset's")
     ap.add_argument("--proprio-min-range", type=float, default=None, help="default: the preset's")
+    ap.add_argument("--crop-ratio", type=float, default=None, help="default: the preset's")
     ap.add_argument("--train-seed", type=int, default=0)
     ap.add_argument("--trials", type=int, default=10)
     ap.add_argument("--eval-seed", type=int, default=1000)
@@ -362,13 +404,13 @@ def main(argv=None) -> dict:
 
     over = {"image_shape": (args.height, args.width), "batch_size": args.batch_size,
             "warmup_steps": args.warmup_steps}
-    for name in ("lr", "prediction_type", "proprio_min_range"):
+    for name in ("lr", "prediction_type", "proprio_min_range", "crop_ratio"):
         if getattr(args, name) is not None:
             over[name] = getattr(args, name)
     cfg = make_config(args.preset, **over)
     demo_seeds = range(args.demo_seed, args.demo_seed + args.demos)
     tag = (f"{args.preset}_b{args.batch_size}_lr{cfg.lr:g}_s{args.train_seed}_{cfg.prediction_type}"
-           f"_mr{cfg.proprio_min_range:g}")
+           f"_mr{cfg.proprio_min_range:g}" + (f"_crop{cfg.crop_ratio:g}" if cfg.crop_ratio < 1 else ""))
     trained = make_trainer(store, out / f"train_{tag}_{args.steps}", cfg, args.steps, args.train_seed, demo_seeds)
     res["config"] = {k: v for k, v in trained.config.to_dict().items()}
     res["params"] = int(sum(p.numel() for p in trained.policy.parameters()))
@@ -398,6 +440,9 @@ def main(argv=None) -> dict:
     }
     res["force_tracking"] = {k: tracking(v, args.force_threshold) for k, v in evals.items()
                              if k in ("trained", "trained_no_force_control")}
+    replays = demo_replay(store, args.task, args.hand, demo_seeds, out)
+    res["replay"] = {k: summary(v) for k, v in replays.items()}
+    res["force_tracking"].update({k: tracking(v, args.force_threshold) for k, v in replays.items()})
     if args.approach_body:
         body = args.approach_body
         rows = {"demos": demo_approach(store, args.task, args.hand, body, demo_seeds),
@@ -413,7 +458,7 @@ def main(argv=None) -> dict:
                     f"lift {v['max_rise_mm_median']:.1f} mm median")
     res["wall_s"] = time.perf_counter() - t_start
     (out / "results.json").write_text(json.dumps(res, indent=2, default=float))
-    for k, v in res["eval"].items():
+    for k, v in {**res["eval"], **res["replay"]}.items():
         log(f"{k}: {v['successes']}/{v['trials']} {v['failures']}")
     for k, v in res["force_tracking"].items():
         a = v["aggregate"]

@@ -48,7 +48,10 @@ class DiffusionConfig:
     image_encoder: str = "resnet18"  # "resnet18" | "resnet_small"
     image_channels: tuple[int, ...] | None = None  # override of the kind's stage widths
     image_blocks: tuple[int, ...] | None = None  # override of the kind's blocks per stage
-    image_shape: tuple[int, int] = (240, 320)  # (H, W) the encoder sees; frames are resized to it
+    image_shape: tuple[int, int] = (240, 320)  # (H, W) frames are resized to
+    # crop augmentation (Diffusion Policy / robomimic CropRandomizer): the encoder sees a
+    # crop_ratio-sized crop, random per image while training, the centre one at inference; 1 = off
+    crop_ratio: float = 1.0
     spatial_softmax_keypoints: int = 32
     image_feature_dim: int = 64  # per camera and frame
     # touch
@@ -91,6 +94,8 @@ class DiffusionConfig:
             raise ValueError(f"image_encoder must be one of {IMAGE_ENCODERS}, got {self.image_encoder!r}")
         if not 1 <= self.num_inference_steps <= self.num_train_timesteps:
             raise ValueError("need 1 <= num_inference_steps <= num_train_timesteps")
+        if not 0.5 <= self.crop_ratio <= 1.0:
+            raise ValueError(f"crop_ratio must be in [0.5, 1], got {self.crop_ratio}")
         if min(self.feature_map_shape) < 2:
             raise ValueError(
                 f"image_shape {self.image_shape} leaves a {self.feature_map_shape} feature map for the "
@@ -110,10 +115,15 @@ class DiffusionConfig:
         return tuple(self.image_channels or channels), tuple(self.image_blocks or blocks)
 
     @property
+    def crop_shape(self) -> tuple[int, int]:
+        """(H, W) the image encoder sees: ``image_shape`` scaled by ``crop_ratio``."""
+        return tuple(max(1, int(round(n * self.crop_ratio))) for n in self.image_shape)
+
+    @property
     def feature_map_shape(self) -> tuple[int, int]:
         """(h, w) the spatial softmax sees: every stride-2 layer rounds up (stem, max-pool, stages 2..)."""
         f = 2 ** (len(self.resnet_layout[0]) + 1)
-        return tuple(-(-n // f) for n in self.image_shape)
+        return tuple(-(-n // f) for n in self.crop_shape)
 
     @property
     def image_keys(self) -> tuple[str, ...]:

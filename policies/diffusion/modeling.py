@@ -74,13 +74,28 @@ class DiffusionPolicy(nn.Module, Policy):
             img = img.reshape(b * to, *img.shape[2:]).permute(0, 3, 1, 2)
             if tuple(img.shape[-2:]) != tuple(cfg.image_shape):
                 img = F.interpolate(img, size=tuple(cfg.image_shape), mode="bilinear", align_corners=False)
-            feats.append(enc(img).reshape(b, to, -1))
+            feats.append(enc(self.crop(img)).reshape(b, to, -1))
         if self.tactile_encoder is not None:
             tac = self.normalizer.normalize("tactile", obs["tactile"].to(self.device))
             feats.append(self.tactile_encoder(tac.reshape(b * to, *tac.shape[2:])).reshape(b, to, -1))
         for key in cfg.proprio_keys:
             feats.append(self.normalizer.normalize(key, obs[key].to(self.device)).reshape(b, to, -1))
         return torch.cat(feats, dim=-1).reshape(b, -1)
+
+    def crop(self, img: torch.Tensor) -> torch.Tensor:
+        """(N, 3, H, W) -> (N, 3, h, w) of ``config.crop_shape``: a random crop per image while
+        training (drawn from torch's global generator, seeded by the trainer), the centre crop
+        otherwise."""
+        (h, w), (H, W) = self.config.crop_shape, img.shape[-2:]
+        if (h, w) == (H, W):
+            return img
+        if not self.training:
+            y, x = (H - h) // 2, (W - w) // 2
+            return img[..., y : y + h, x : x + w]
+        n = img.shape[0]
+        ys = torch.randint(0, H - h + 1, (n,)).tolist()
+        xs = torch.randint(0, W - w + 1, (n,)).tolist()
+        return torch.stack([img[i, :, y : y + h, x : x + w] for i, (y, x) in enumerate(zip(ys, xs))])
 
     # --- training ----------------------------------------------------------------------------------
     def compute_loss(self, batch: Mapping[str, torch.Tensor], generator: torch.Generator | None = None) -> torch.Tensor:

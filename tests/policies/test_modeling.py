@@ -1,4 +1,5 @@
 import numpy as np
+import pytest
 import torch
 
 from policies import EMA, DiffusionPolicy, Normalizer, make_config
@@ -60,3 +61,23 @@ def test_ema_power_schedule_and_averaging():
     d = 1 - 1000**-0.75
     assert torch.allclose(ema.model.weight, torch.full((1, 2), d * 1.0 + (1 - d) * 3.0))
     assert not ema.model.weight.requires_grad
+
+
+def test_crop_augmentation_is_random_in_training_and_central_at_inference(buffer):
+    arrays, _ = buffer
+    cfg = make_config("tiny", crop_ratio=0.75).with_data_dims(23, 18)
+    assert cfg.crop_shape == (24, 36) and cfg.feature_map_shape == (2, 3)
+    policy = DiffusionPolicy(cfg, Normalizer.from_arrays(arrays))
+    img = torch.arange(2 * 3 * 32 * 48, dtype=torch.float32).reshape(2, 3, 32, 48)
+    policy.eval()
+    centre = policy.crop(img)
+    assert centre.shape == (2, 3, 24, 36) and torch.equal(centre, img[..., 4:28, 6:42])
+    policy.train()
+    torch.manual_seed(0)
+    crops = [policy.crop(img) for _ in range(8)]
+    assert all(c.shape == (2, 3, 24, 36) for c in crops)
+    assert any(not torch.equal(c, centre) for c in crops)          # shifted crops occur
+    # each image draws its own crop: image 1 is image 0 plus a constant, so equal offsets differ by it
+    assert any(not torch.all(c[1] - c[0] == 3 * 32 * 48) for c in crops)
+    with pytest.raises(ValueError, match="crop_ratio"):
+        make_config("tiny", crop_ratio=0.2)
