@@ -5,9 +5,10 @@ configuration is always ``DiffusionConfig(**PRESETS[name], **overrides)`` and is
 inside every checkpoint:
 
 * ``tiny``  - for tests: a network that trains a step in milliseconds on one CPU core;
-* ``quick`` - a two-level U-Net, down dims (64, 128), small ResNet, 96x128 frames: CPU-friendly
-  benchmark runs (<= 60 ms per chunk on one core);
-* ``paper`` - down dims (256, 512, 1024), ResNet-18 with GroupNorm, 240x320 frames, obs horizon 2,
+* ``quick`` - a two-level U-Net, down dims (64, 128), small ResNet, 96x128 frames, x0 prediction:
+  CPU-friendly benchmark runs (<= 60 ms per chunk on one core);
+* ``paper`` - down dims (256, 512, 1024), ResNet-18 with GroupNorm, 240x320 frames (random
+  216x288 crops in training, as DP's real-robot config), obs horizon 2,
   chunk 16, 100 DDPM training steps, 16 DDIM inference steps (KineDex / Diffusion Policy).
 """
 
@@ -180,7 +181,12 @@ PRESETS: dict[str, dict[str, Any]] = {
     # 16-step chunk the U-Net's cost is its number of ops, not its width: two levels (8 residual
     # blocks instead of 12) cut a chunk from ~90 ms (64, 128, 256) to ~40 ms; 48x64 and 96x128 frames
     # cost about the same (the encoders run once per chunk, the U-Net 16 times)
+    # x0 ("sample") prediction: on the CPU budget an epsilon model does not learn the conditioning
+    # of the high-noise steps that choose the mode (bottle picking, 20 demos, 3000 steps: the hand
+    # stops 24-68 mm short of the bottle; with sample prediction it touches it in 9 of 10 trials;
+    # tools/policy_learning.py). The paper preset keeps Diffusion Policy's epsilon
     "quick": dict(
+        prediction_type="sample",
         down_dims=(64, 128),
         diffusion_step_embed_dim=64,
         image_encoder="resnet_small",
@@ -193,6 +199,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         diffusion_step_embed_dim=128,
         image_encoder="resnet18",
         image_shape=(240, 320),
+        crop_ratio=0.9,  # Diffusion Policy's real-robot image config: random 216x288 crops of 240x320
         obs_horizon=2,
         action_horizon=16,
         num_train_timesteps=100,

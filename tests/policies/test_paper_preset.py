@@ -16,6 +16,9 @@ def test_paper_preset_values():
     assert cfg.down_dims == (256, 512, 1024) and cfg.image_encoder == "resnet18"
     assert cfg.image_shape == (240, 320) and cfg.cameras == ("front", "wrist")
     assert cfg.lr == 1e-4 and cfg.betas == (0.95, 0.999) and cfg.batch_size == 64
+    assert cfg.prediction_type == "epsilon"  # DP's objective; quick predicts x0
+    assert cfg.crop_shape == (216, 288)  # DP's real-robot image config: random 216x288 crops of 240x320
+    assert make_config("quick").prediction_type == "sample"
     assert make_config("quick").down_dims == (64, 128) and make_config("quick").image_shape == (96, 128)
     assert set(PRESETS) >= {"tiny", "quick", "paper"}
     assert DiffusionConfig.from_dict(cfg.to_dict()) == cfg
@@ -23,7 +26,7 @@ def test_paper_preset_values():
         make_config("huge")
     with pytest.raises(ValueError):
         make_config("tiny", image_encoder="vit")
-    assert cfg.feature_map_shape == (8, 10) and make_config("quick").feature_map_shape == (3, 4)
+    assert cfg.feature_map_shape == (7, 9) and make_config("quick").feature_map_shape == (3, 4)
     with pytest.raises(ValueError, match="feature map"):
         make_config("quick", image_shape=(24, 32))  # 1x1 map: the keypoints would carry nothing
 
