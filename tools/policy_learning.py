@@ -13,32 +13,37 @@ store, a finished training run and finished evaluations):
    ``TemporalEnsembler.from_adaptation_rate(-0.01)``, the task's own time limit;
 4. evaluate the trained checkpoint again with force control off (``no_force_control``: the env made
    with ``force_control=False``) on the same seeds, and compare force tracking
-   (:func:`policies.force_tracking.force_tracking_stats`) with and without force control.
+   (:func:`policies.force_tracking.force_tracking_stats`) with and without force control;
+5. the same comparison with a perfect policy: every demo's recorded actions replayed open loop
+   with force control on and off (:func:`demo_replay`).
 
 Writes ``<out>/results.json`` (and per-trial force traces under ``<out>/traces/``).
 
     MUJOCO_GL=egl OMP_NUM_THREADS=1 .venv/bin/python tools/policy_learning.py \
         --task bottle_picking --demos 20 --steps 3000 --lr 5e-4 --trials 10 --out runs/policy_learning
 
-Measured (2-core machine, 1 thread, 20 demos, 1734 samples, batch 32, ~0.24 s/step): the loss falls
-1.05 -> 0.039 (3000 steps) / 0.017 (7000 steps), yet trained and 0-step policies both succeed 0/10
-on seeds 1000-1009 (all timeouts, no fingertip contact): DDIM samples from the trained network
-still average between the demos' modes (grip force ~1.4 N where the demos hold 0 or 2.9 N), even
-on training observations - its conditioning at high noise levels is not learned yet.
+Measured (2-core machine, one thread per run, 20 oracle demos = 1734 samples, batch 32, 0.18 s/step):
 
-Rerun after the conditioning fixes (image keypoints projected without a ReLU, tactile scaled per
-channel by its 99th in-contact percentile), same command with ``--out runs/policy_learning_v2``
-(demo store copied): loss 1.05 -> 0.035 (mean of the first / last 20 steps), still 0/10 trained
-(10 timeouts), 0/10 untrained (9 timeouts, 1 tipped), 0/10 trained without force control; no
-fingertip contact in any trial, so force tracking has no contact steps (predicted thumb force
-~1.8 N throughout, sensed 0). ``--approach-body bottle``: the trained hand closes from ~320 mm to
-24-68 mm of the bottle (median 45 mm) and stops there, no closer than the 0-step policy's flailing
-(median 31 mm, min 7 mm); the demos touch it (-0.4 mm) and lift it 69 mm. On 48 training windows
-the network's one-step x0 estimate beats the mean action (normalised MSE 0.354) up to t = 70 of 100
-(0.002 at t = 10, 0.10 at t = 70, worse with another window's conditioning) but not at t = 90
-(1.02, conditioning-blind), and full 16-step DDIM samples (fixed noise) miss their own demo chunk
-(MSE 0.42) and barely vary across windows (std 0.08 vs the demos' 0.40): the high-noise steps that
-pick the mode are not learned after 3000 steps (~55 epochs).
+* epsilon prediction (Diffusion Policy's objective), 3000 steps, loss 1.05 -> 0.035: trained 0/10,
+  untrained 0/10 (seeds 1000-1009). ``--approach-body bottle``: the trained hand stops 24-68 mm
+  short of the bottle (median 45 mm) and its closest approach does not depend on where the bottle
+  is; the one-step x0 estimate ignores the observations at t = 90 of 100 - an epsilon error at
+  high noise is an x0 error scaled by sqrt(abar / (1 - abar)) ~ 0.15, so the conditioning that
+  picks the mode earns little loss there.
+* ``--prediction-type sample`` (x0; now the quick preset's), proprio ranges floored at 0.05,
+  3000 steps: the trained hand touches the bottle in 9/10 trials (median -0.1 mm, lifts up to
+  30 mm), 0/10 successes; 1/5 on training seeds.
+* the same, 8000 steps (loss 0.34 -> 0.0001), 30 paired seeds 1000-1029: **trained 2/30**
+  (1002, 1018), **untrained 0/30** (30 timeouts), trained without force control 0/30; with 40
+  demos 1/30, 0/30, 0/30. Approach (first 10 seeds): trained within 5 mm of the bottle in 7/10
+  (lift 25 mm median), untrained 0/10 (closest 104 mm median). Failures are tipped (8), dropped
+  (3), misplaced (1) and timeouts (16): the grasp is found, the pick-and-place is not finished.
+  ``--crop-ratio 0.9`` (random crops) gave 0/10 on seeds 1000-1009 with 20 and with 40 demos.
+* force tracking, thumb, contact steps (predicted > 0.5 N), 20 demos: with force control Pearson
+  r 0.41 (mean over 13 trials with contact) and MAE 0.99 N; without, r 0.04 (10 trials), MAE
+  1.16 N (40 demos: 0.33 / 0.98 N vs -0.03 / 1.28 N). Replaying the demos' own actions: thumb
+  MAE 0.57 N vs 1.86 N, r over all steps 0.82 vs 0.37, mean sensed 3.2 N vs 1.2 N for 2.9 N
+  recorded, and 20/20 vs 9/20 successes (11 drops): the grip is the force controller's.
 """
 
 from __future__ import annotations

@@ -1,11 +1,13 @@
-"""Slow check (not run by ``make test``; ~20 min on one CPU core): the policy learns a task.
+"""Slow check (not run by ``make test``; ~40 min on one CPU core): the policy learns a task.
 
 A smaller run of ``tools/policy_learning.py``: oracle demonstrations of bottle_picking (XHand,
 48x64), the ``full`` variant trained with the ``quick`` preset, evaluated against the same
 configuration trained for 0 steps on the same paired seeds (disjoint from the demo seeds), with
 the eval stage's temporal ensembling and the task's own time limit. Asserts that training lowers
 the loss and that the trained policy succeeds more often than the untrained one; the force-tracking
-numbers (with and without force control) are printed and written, not asserted.
+numbers (with and without force control) are printed and written, not asserted. The settings
+are those of the measured run in the README (20 demos, 8000 steps, 30 paired seeds from 1000:
+trained 2/30, untrained 0/30).
 
 Run: ``MUJOCO_GL=egl OMP_NUM_THREADS=1 .venv/bin/python -m pytest tests/slow/test_policy_learning.py -q -s``
 """
@@ -29,8 +31,8 @@ def _tool():
 
 
 def test_trained_policy_beats_untrained_on_bottle_picking(tmp_path):
-    res = _tool().main(["--task", "bottle_picking", "--demos", "20", "--steps", "3000", "--lr", "5e-4", "--trials", "5",
-                        "--eval-seed", "2000", "--out", str(tmp_path)])
+    res = _tool().main(["--task", "bottle_picking", "--demos", "20", "--steps", "8000", "--lr", "5e-4",
+                        "--trials", "30", "--eval-seed", "1000", "--out", str(tmp_path)])
     print(json.dumps({"eval": res["eval"], "loss": [res["train"]["loss_mean_first_20"],
                                                      res["train"]["loss_mean_last_20"]],
                       "force_tracking": {k: v["aggregate"] for k, v in res["force_tracking"].items()}},
