@@ -18,6 +18,8 @@ import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
+from .schedulers import PREDICTION_TYPES
+
 IMAGE_ENCODERS = ("resnet18", "resnet_small")
 # (channels per stage, BasicBlocks per stage) of each image encoder kind
 RESNET_LAYOUTS: dict[str, tuple[tuple[int, ...], tuple[int, ...]]] = {
@@ -104,8 +106,8 @@ class DiffusionConfig:
             )
         if self.lr_scheduler not in ("cosine", "constant"):
             raise ValueError(f"lr_scheduler must be 'cosine' or 'constant', got {self.lr_scheduler!r}")
-        if self.prediction_type not in ("epsilon", "sample"):
-            raise ValueError(f"prediction_type must be 'epsilon' or 'sample', got {self.prediction_type!r}")
+        if self.prediction_type not in PREDICTION_TYPES:
+            raise ValueError(f"prediction_type must be one of {PREDICTION_TYPES}, got {self.prediction_type!r}")
         if not 1 <= self.n_action_steps <= self.action_horizon:
             raise ValueError("need 1 <= n_action_steps <= action_horizon")
 

@@ -29,17 +29,18 @@ def squaredcos_cap_v2_betas(num_timesteps: int, max_beta: float = 0.999) -> torc
     return torch.tensor(betas, dtype=torch.float64)
 
 
+PREDICTION_TYPES = ("epsilon", "sample")
+
+
 class DDIMScheduler:
     """Training-time noising (DDPM forward process) and DDIM reverse steps.
 
     ``prediction_type``: what the network predicts - ``"epsilon"`` (the noise, Diffusion Policy's
     default) or ``"sample"`` (the clean chunk x0, DP's other option). They differ in how the loss
     weighs noise levels: an epsilon error at step t is an x0 error scaled by sqrt(abar/(1-abar)),
-    so at the high-noise steps that choose the mode (abar_90 ~ 0.02) the conditioning earns an
-    epsilon model ~50x less loss than a sample model.
+    so at the high-noise steps that choose the mode (abar_90 = 0.024) the conditioning earns an
+    epsilon model ~40x less loss than a sample model.
     """
-
-    PREDICTION_TYPES = ("epsilon", "sample")
 
     def __init__(
         self,
@@ -49,8 +50,8 @@ class DDIMScheduler:
         clip_sample_range: float = 1.0,
         prediction_type: str = "epsilon",
     ):
-        if prediction_type not in self.PREDICTION_TYPES:
-            raise ValueError(f"prediction_type must be one of {self.PREDICTION_TYPES}, got {prediction_type!r}")
+        if prediction_type not in PREDICTION_TYPES:
+            raise ValueError(f"prediction_type must be one of {PREDICTION_TYPES}, got {prediction_type!r}")
         self.prediction_type = prediction_type
         if beta_schedule != "squaredcos_cap_v2":
             raise ValueError(f"only 'squaredcos_cap_v2' is implemented, got {beta_schedule!r}")

@@ -1,28 +1,16 @@
 """tools/policy_learning.py's ApproachProbe: fingertip-to-object surface distance and object lift."""
 
-import importlib.util
-from pathlib import Path
-
 import mujoco
 import numpy as np
 
 import benchmark.env as E
 
-ROOT = Path(__file__).resolve().parents[2]
 
-
-def _tool():
-    spec = importlib.util.spec_from_file_location("policy_learning", ROOT / "tools" / "policy_learning.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
-def test_probe_reads_distance_and_lift():
+def test_probe_reads_distance_and_lift(policy_learning_tool):
     env = E.make("bottle_picking", hand="xhand", render=False)
     env.reset(seed=1000)
     m, d = env.world.model, env.world.data
-    probe = _tool().ApproachProbe(m, "bottle", env.world.hand.tip_bodies)
+    probe = policy_learning_tool.ApproachProbe(m, "bottle", env.world.hand.tip_bodies)
     gap0, rise0 = probe(m, d)
     assert 0.05 < gap0 < 1.0 and rise0 == 0.0  # the hand starts well clear of the bottle
     # carry the bottle (free joint) 2 cm up, to right under the thumb tip: the gap closes, the lift reads 2 cm

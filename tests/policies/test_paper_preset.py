@@ -26,6 +26,8 @@ def test_paper_preset_values():
         make_config("huge")
     with pytest.raises(ValueError):
         make_config("tiny", image_encoder="vit")
+    with pytest.raises(ValueError, match="sample"):
+        make_config("tiny", prediction_type="v_prediction")
     assert cfg.feature_map_shape == (7, 9) and make_config("quick").feature_map_shape == (3, 4)
     with pytest.raises(ValueError, match="feature map"):
         make_config("quick", image_shape=(24, 32))  # 1x1 map: the keypoints would carry nothing

@@ -12,26 +12,14 @@ trained 2/30, untrained 0/30).
 Run: ``MUJOCO_GL=egl OMP_NUM_THREADS=1 .venv/bin/python -m pytest tests/slow/test_policy_learning.py -q -s``
 """
 
-import importlib.util
 import json
-from pathlib import Path
 
 import pytest
 
 pytestmark = pytest.mark.slow
 
-ROOT = Path(__file__).resolve().parents[2]
-
-
-def _tool():
-    spec = importlib.util.spec_from_file_location("policy_learning", ROOT / "tools" / "policy_learning.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
-def test_trained_policy_beats_untrained_on_bottle_picking(tmp_path):
-    res = _tool().main(["--task", "bottle_picking", "--demos", "20", "--steps", "8000", "--lr", "5e-4",
+def test_trained_policy_beats_untrained_on_bottle_picking(tmp_path, policy_learning_tool):
+    res = policy_learning_tool.main(["--task", "bottle_picking", "--demos", "20", "--steps", "8000", "--lr", "5e-4",
                         "--trials", "30", "--eval-seed", "1000", "--out", str(tmp_path)])
     print(json.dumps({"eval": res["eval"], "loss": [res["train"]["loss_mean_first_20"],
                                                      res["train"]["loss_mean_last_20"]],
