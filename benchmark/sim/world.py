@@ -63,6 +63,7 @@ class World:
         self.hand_enabled = True
         self.rng = np.random.default_rng(0)
         self.sim_error = False
+        self._error_time = 0.0
 
     # ------------------------------------------------------------------ set-up
     @property
@@ -73,7 +74,9 @@ class World:
 
     @property
     def time(self) -> float:
-        return float(self.data.time)
+        """Simulated time (s). After a ``sim_error`` MuJoCo has reset the state (its clock to 0):
+        the time is then that of the last control tick before the instability."""
+        return self._error_time if self.sim_error else float(self.data.time)
 
     @property
     def action_dim(self) -> int:
@@ -160,6 +163,7 @@ class World:
         n = self.n_substeps
         arm, hand, hooks = self.arm_enabled, self.hand_enabled, self.control_hooks
         for tick, i in enumerate(range(0, n, self.control_every)):
+            t_tick = d.time
             for hook in hooks:
                 hook(self)
             if arm:
@@ -167,8 +171,13 @@ class World:
             if hand and i % self.hand_every == 0:
                 self.handctl.update(d, i // self.hand_every)
             mujoco.mj_step(m, d, nstep=self.control_every)
+            if d.time < t_tick:              # MuJoCo reset an unstable state
+                self._error_time = float(t_tick)
+                break
             if self.task is not None:
                 self.task.substep(m, d)
+        else:
+            self._error_time = float(d.time)
         if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))) or any(
                 d.warning[w].number > 0 for w in _INSTABILITY):   # MuJoCo resets the state on these
             self.sim_error = True

@@ -21,7 +21,8 @@ Randomisation: rack (and syringe) x 0.49-0.53 m, y -0.03..0.03 m, yaw +-15 deg.
 Success: plunger travel >= ``success_travel`` of the stroke while the barrel is held off the rack
 and has not moved in the hand. Failures: ``barrel_slipped`` (barrel moved more than
 ``slip_threshold`` relative to the hand, or turned by more than ``slip_deg``, while touched),
-``dropped`` (back down on the rack or the table after the lift), ``timeout``.
+``dropped`` (back down on the rack or the table after the lift), ``knocked_off`` (pushed off
+the rack's rails before the lift: moved more than ``knock_threshold`` from its rest), ``timeout``.
 """
 
 from __future__ import annotations
@@ -74,6 +75,7 @@ class SyringePressingParams(TaskParams):
     success_travel: float = 0.9          # fraction of the stroke pressed for success
     slip_threshold: float = 0.012        # m, barrel displacement in the hand counted as slipped
     slip_deg: float = 20.0               # deg, barrel rotation in the hand counted as slipped
+    knock_threshold: float = 0.02        # m, barrel moved off its rest in the rack before the lift (off the rails)
     max_duration_s: float = 30.0         # episode timeout (s)
 
 
@@ -142,6 +144,7 @@ class SyringePressing(Task):
         data.qpos[a + 3:a + 7] = mat_to_quat(axis_angle_mat((0, 0, 1), yaw))
         data.qpos[self.plunger_q] = 0.0
         self.rest_z = TABLE_TOP + p.rack_axis_height
+        self.rest_xy = np.array(xy, dtype=float)
         self.lifted = False
         self.grip_ref = None            # barrel pose in the tcp frame when the lift completed
 
@@ -163,7 +166,9 @@ class SyringePressing(Task):
             self.lifted = True
             self.grip_ref = self._in_hand(model, data)
         if not self.lifted:
-            return Status.running()
+            off_rack = (np.linalg.norm(data.xpos[self.sid][:2] - self.rest_xy) > p.knock_threshold
+                        or z < self.rest_z - p.knock_threshold)
+            return Status.failure("knocked_off") if off_rack else Status.running()
         if z < self.rest_z + 0.005:
             return Status.failure("dropped")
         pos, R = self._in_hand(model, data)

@@ -130,6 +130,20 @@ def test_unstable_simulation_ends_with_sim_error():
     assert terminated and info["status"] == "sim_error"
 
 
+def test_sim_error_reports_the_time_it_happened():
+    env = E.make("free_object", render=False, seed=0)
+    obs, _ = env.reset(seed=0)
+    a = np.concatenate([obs["ee_pose"], env.hand.open_ctrl, np.zeros(5)])
+    for _ in range(5):
+        env.step(a)
+    t_before = env.world.time
+    env.world.data.qvel[:] = 1e12
+    _, _, terminated, _, info = env.step(a)
+    assert terminated and info["status"] == "sim_error"
+    assert env.world.data.time < t_before                    # MuJoCo reset its clock ...
+    assert t_before <= env.world.time <= t_before + 0.1 + 1e-9   # ... the world reports when it failed
+
+
 @pytest.mark.parametrize("hand", HANDS)
 def test_arm_tracks_a_pose_target(hand):
     env = E.make("free_object", hand=hand, render=False)

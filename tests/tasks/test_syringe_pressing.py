@@ -81,6 +81,25 @@ def test_dropped_when_the_hand_opens_after_the_lift(env):
     assert _run(env, 1, after_lift=let_go) == "dropped"
 
 
+def test_knocked_off_when_pushed_off_the_rack_before_the_lift():
+    """A sideways shove (the arm sweeping through the rack) moves the barrel off its rails."""
+    e = E.make("syringe_pressing", hand="xhand", render=False)
+    obs, _ = e.reset(seed=2)
+    hold = np.concatenate([obs["ee_pose"], e.hand.open_ctrl, np.zeros(5)])
+    m, d = e.world.model, e.world.data
+    sid = m.body("syringe").id
+    _, _, term, _, info = e.step(hold)
+    assert not term and info["status"] == "running"        # resting in the rack is not knocked off
+    side = d.xmat[sid].reshape(3, 3)[:, 1]
+    d.xfrc_applied[sid, :3] = 2.0 * side + [0, 0, 0.5]      # ~7 g of sideways push on a 18 g syringe
+    for _ in range(10):
+        _, _, term, _, info = e.step(hold)
+        if term:
+            break
+    assert term and info["status"] == "knocked_off"
+    e.close()
+
+
 def test_timeout_when_the_syringe_is_left_alone():
     e = E.make("syringe_pressing", hand="xhand", render=False, task_params={"max_duration_s": 1.0})
     obs, _ = e.reset(seed=2)
