@@ -147,56 +147,6 @@ def wrap_pi(a: float, period: float = 2 * np.pi) -> float:
     return float((a + period / 2) % period - period / 2)
 
 
-class HandReach:
-    """Where each fingertip pad is along the grasp synergy, in the tcp frame: ``pos[f, i]`` is the
-    centre of finger ``f``'s pad face at closure ``closures[i]``. The operator's knowledge of
-    their own hand, from the compiled model's kinematics only (no scene state)."""
-
-    _cache: dict[str, HandReach] = {}
-
-    def __init__(self, closures: np.ndarray, pos: np.ndarray):
-        self.closures, self.pos = closures, pos
-
-    @classmethod
-    def of(cls, model: mujoco.MjModel, hand, n: int = 81) -> HandReach:
-        if hand.name in cls._cache:
-            return cls._cache[hand.name]
-        from benchmark.sim.robots import FINGERS, panda
-
-        from .base import closure_to_ctrl
-        d = mujoco.MjData(model)
-        for name, q in zip(panda.JOINT_NAMES, panda.HOME):
-            d.qpos[model.jnt_qposadr[model.joint(name).id]] = q
-        tcp = model.site("tcp").id
-        pads = [model.site(f"pad_{f}").id for f in FINGERS]
-        cs = np.linspace(0.0, 1.0, n)
-        pos = np.zeros((len(FINGERS), n, 3))
-        for i, c in enumerate(cs):
-            for a, q in zip(hand.actuators, closure_to_ctrl(hand, np.full(5, c))):
-                d.qpos[model.jnt_qposadr[model.joint(a.joint).id]] = q
-            for joint, src, k, off in hand.couplings:
-                d.qpos[model.jnt_qposadr[model.joint(joint).id]] = (
-                    k * d.qpos[model.jnt_qposadr[model.joint(src).id]] + off)
-            mujoco.mj_kinematics(model, d)
-            R = d.site_xmat[tcp].reshape(3, 3)
-            for f, sid in enumerate(pads):
-                pos[f, i] = R.T @ (d.site_xpos[sid] - d.site_xpos[tcp])
-        cls._cache[hand.name] = cls(cs, pos)
-        return cls._cache[hand.name]
-
-    def contact_closure(self, tcp_pos, tcp_rot, sdf) -> np.ndarray:
-        """Per finger, the first closure at which its pad centre reaches the surface given by the
-        signed distance ``sdf(points (..., 3)) -> (...)`` (m, negative inside); 1 where it never does."""
-        p = np.asarray(tcp_pos) + self.pos @ np.asarray(tcp_rot).T
-        d = sdf(p)
-        out = np.ones(len(p))
-        for f in range(len(p)):
-            hit = np.flatnonzero(d[f] <= 0.0)
-            if len(hit):
-                out[f] = self.closures[max(hit[0] - 1, 0)]
-        return out
-
-
 def hold_closure(close, contact, margin: float = 0.1) -> np.ndarray:
     """Closure targets for holding a part: a little past the expected contact rather than fully
     closed, so that a finger that loses contact for a moment (the part shifts as it is lifted)

@@ -37,8 +37,8 @@ import numpy as np
 
 from benchmark.sim.scene import TABLE_TOP
 
+from ._reach import HandReach
 from ._tools import (
-    HandReach,
     dry_friction,
     fixture,
     gentle_grasp,
@@ -155,7 +155,7 @@ class ChargerPlugging(Task):
         self.slots = np.array([[0, -s2, fh], [0, s2, fh]])
 
     def bind(self, model):
-        self.reach = HandReach.of(model, self.hand)
+        self.reach = HandReach.of(model, self.hand, n=81)
         self.cid = model.body("charger").id
         self.sock = model.body("socket").id
         self.block_q = np.array([model.jnt_qposadr[model.joint(j).id] for j in self.block_joints])
@@ -244,7 +244,7 @@ class ChargerPlugging(Task):
         # pre-shape the hand to the housing seen (the fingers slow down into the object, not into
         # the closed pinch) and close the last bit gently: arriving at full closing speed the pads
         # knock the 60 g part over in the dock before the felt force can stop them
-        contact = self.reach.contact_closure(grasp, rot, housing)
+        contact = self.reach.contact_closure(grasp, rot, housing, interpolate=False)
         held = hold_closure(close, contact)
         hold = np.array([8.0, 4.0, 4.0, 0.0, 0.0])
         push = np.array([14.0, 7.0, 7.0, 0.0, 0.0])      # squeeze harder to push it in

@@ -30,10 +30,10 @@ from ._pick_place import (
     PlaceStatus,
     add_pair_sensor,
     ellipsoid_sdf,
-    hand_reach,
     pick_place_skill,
     sample_pick_place,
 )
+from ._reach import hand_reach
 from .base import Pose, SceneState, Skill, Status, Task, TaskParams, register_task
 from .common import GEOM, add_geom, set_free_pose, top_grasp
 

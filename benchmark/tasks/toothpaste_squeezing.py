@@ -47,12 +47,12 @@ from benchmark.sim.geometry import axis_angle_mat, mat_to_quat
 from benchmark.sim.scene import TABLE_TOP
 from benchmark.sim.world import CONTROL_HZ
 
+from ._reach import HandReach
 from ._tools import (
     FORCE,
     FOUND,
     REDUCE_MAXFORCE,
     ContactReader,
-    HandReach,
     add_pair_sensor,
     box_between,
     fixture,
@@ -183,7 +183,7 @@ class ToothpasteSqueezing(Task):
         self.brush_id = model.body("brush").id
         self.blob_volume = 4 / 3 * np.pi * self.params.blob_radius**3 * 1e6     # ml
         self._v6 = np.zeros(6)
-        self.reach = HandReach.of(model, self.hand)
+        self.reach = HandReach.of(model, self.hand, n=81)
 
     def reset(self, model, data, rng):
         xy = uniform(rng, (0.44, -0.07), (0.48, -0.03))
@@ -325,7 +325,7 @@ class ToothpasteSqueezing(Task):
 
         def faces(pts):         # signed distance to the tube's flat faces (pads come from either side)
             return np.abs((pts - tube.pos) @ Rt[:, 1]) - half_t
-        contact = self.reach.contact_closure(grasp, pinch_rot, faces)
+        contact = self.reach.contact_closure(grasp, pinch_rot, faces, interpolate=False)
         held = hold_closure(close, contact)
         squeeze = np.array([14.0, 7.0, 7.0, 0.0, 0.0])
         exit_local = np.array([v["nozzle_exit"], 0.0, 0.0])
