@@ -135,11 +135,14 @@ def pinch_pose(axis_pos, yaw: float, geo: PinchGeometry) -> tuple[np.ndarray, np
 
 
 def arc_update(axis_of: Callable[[SceneState], np.ndarray], yaw_of_scene: Callable[[SceneState], float],
-               geo: PinchGeometry, step: float = np.radians(20.0), press: float = 0.0):
+               geo: PinchGeometry, step: float = np.radians(20.0), press: float | None = None):
     """``Phase.update``: turn the hand about the part's (vertical) axis towards the heading
     ``yaw_of_scene(scene)``, a step ahead of the perceived hand heading, so the tcp follows the arc
-    rather than the chord. ``press`` > 0: the tcp is commanded this far below where the hand is
-    now (perceived), so the arm's stiffness pushes the held part down with a steady force."""
+    rather than the chord. ``press`` (m) given: the part is held, and the tcp is commanded that far
+    below where the hand is now (perceived) instead of at the part's seen height: 0 holds the
+    height (the hand neither lifts nor pushes what it holds; servoing it to the seen part would
+    pull up a part that rises with the hand, and the bottle with it), > 0 lets the arm's stiffness
+    push the part down with a steady force."""
     def update(scene: SceneState):
         goal = yaw_of_scene(scene)
         hand = scene.objects["hand"]
@@ -147,7 +150,7 @@ def arc_update(axis_of: Callable[[SceneState], np.ndarray], yaw_of_scene: Callab
         d = goal - now
         nxt = goal if abs(d) <= step else now + np.sign(d) * step
         pos, rot = pinch_pose(axis_of(scene), nxt, geo)
-        if press > 0:
+        if press is not None:
             pos[2] = hand.pos[2] - press
         return pos, rot
 
@@ -166,7 +169,8 @@ def twist_cycles(n: int, axis_of: Callable[[SceneState], np.ndarray], geo: Pinch
     ``stop(scene)`` is the perceived end condition (e.g. the cap's thread is off): every phase of
     the cycles is skipped once it holds, so the hand leaves the cycles still holding the part.
     ``press``: while squeezing and turning the tcp is commanded this far (m) below the perceived
-    hand, so the arm's stiffness pushes the part down. ``scene``: the scene at planning time.
+    hand, so the arm's stiffness pushes the part down (0: the hand holds its height while it holds
+    the part). ``scene``: the scene at planning time.
     """
     def skip(p: Percept) -> bool:
         return stop(p.scene)

@@ -99,7 +99,10 @@ class Phase:
     reached; ``timeout_s``: the phase is abandoned after that. ``hold_s``: dwell before done.
     ``update(scene) -> (pos, rot)``: when given, the target is re-computed every step from the
     perceived scene (tracking a moving object). ``skip_if(percept)``: checked when the phase
-    starts; true skips it (e.g. further twist cycles once the cap is off).
+    starts; true skips it (e.g. further twist cycles once the cap is off). ``meta``: free-form
+    hints for executors; ``meta["press"]`` marks a phase that works the held part against a
+    resistance (pressed into a socket, turned against its thread), so a change of the load felt
+    at the fingers is expected there, not a collision.
     """
 
     name: str

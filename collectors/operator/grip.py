@@ -14,9 +14,14 @@ flexion the object resists.
   latency (74 ms, Johansson & Westling 1987), with a loop time constant of the loading phase and
   a learnt estimate of the finger's force per flexion — towards the skill's grip force, raised to
   ``grip_safety_margin`` x the felt slip force (load / friction) when the load demands it
-  (Westling & Johansson 1984); the load is the shear felt on top of the one present when the grip
-  was first established (the object's weight once lifted). A force within the force JND of the
-  target counts as reached.
+  (Westling & Johansson 1984): all digits together, by one factor, so that the grasp's total
+  normal force stays the margin above its pads' total shear over friction (the object's weight
+  once lifted, a turned cap's torque over the lever arm); a raised grip stays raised until the
+  grip ends (the slip-triggered increase sets a new grip-to-load ratio, Johansson & Westling
+  1987). A finger flexed past its planned closure
+  whose felt force no longer grows as it flexes on, its pad sliding, is dragging the object, not
+  pressing it: it stops flexing further (``flex_stall_*``) and counts as settled. A force within
+  the force JND of the target counts as reached.
 * :class:`OpenLoopGrip` (VR teleop, no haptics): closes along a minimum-jerk profile towards the
   skill's closure; a contact is known only when it is *seen* (through the delayed video), and the
   finger stops a visual reaction time later (190 ms): it keeps closing meanwhile. The operator
@@ -71,6 +76,10 @@ class ClosedLoopGrip:
         self._f_on = np.zeros(5)
         self.k_est = np.full(5, self.p.grip_stiffness_prior_n)
         self._shear0 = np.full(5, np.nan)
+        self._c_anchor = np.full(5, np.nan)
+        self._f_anchor = np.zeros(5)
+        self.stalled = np.zeros(5, dtype=bool)
+        self._f_hold = np.zeros(5)
 
     def _closure_at(self, t: float) -> np.ndarray:
         """The closure one reflex latency ago: the flexion the felt force answers to."""
@@ -79,6 +88,52 @@ class ClosedLoopGrip:
             if ts <= t - lag + 1e-9:
                 return c
         return self._hist[0][1] if self._hist else self.c
+
+    def _grip_target(self, grip: np.ndarray, shear: np.ndarray) -> np.ndarray:
+        """The force targets (5,) for the skill's grip forces ``grip`` (5,) under the felt load.
+        The grasp holds while the total shear at its established pads (the object's weight once
+        lifted, a turned cap's torque over the pads' lever arm; a shear present when the grip was
+        established counts too: a pad slips when its shear reaches friction x normal, whatever
+        its origin) stays within friction x their total normal force; the operator keeps it
+        ``grip_safety_margin`` inside (Westling & Johansson 1984) by raising every digit's force
+        by one factor (the digits' normal forces balance through the object: raising one digit
+        alone pushes the object off the others), and keeps a raised force until the digit's grip
+        ends (Johansson & Westling 1987: the slip-triggered increase sets a new grip-to-load
+        ratio). A later, larger grip of the skill (pressing a plunger) is not raised by a factor
+        learnt on the smaller one."""
+        established = ~np.isnan(self._shear0) & (grip > 0)
+        need = 1.0
+        if established.any():
+            need = max(need, self.p.grip_safety_margin * float(shear[established].sum()) / (
+                self.mu * float(grip[established].sum())))
+        f_star = grip * need
+        self._f_hold = np.where(grip > 0, np.maximum(self._f_hold, f_star), 0.0)
+        return np.maximum(f_star, self._f_hold)
+
+    def _stall(self, i: int, c_then: float, f: float, shear: float, rate: float, planned: float) -> float:
+        """Finger ``i``'s flexion rate, held at zero while, flexed past its planned closure,
+        pressing on no longer raises the felt force and the pad slides: every ``flex_stall_window``
+        of further flexion (as felt, one latency late) the force gained is compared with
+        ``flex_stall_gain_n`` per unit closure, and the felt shear with the slip limit (friction x
+        normal / ``grip_safety_margin``). A finger that slides over a round part (a thumb curling
+        under a cap's rim) presses no harder for its flexion; flexing on would only drag the part.
+        (A soft part also gives little force per flexion, but without the slide; and within the
+        planned closure a light grasp is still closing.) Easing off (a negative rate) clears the
+        stall."""
+        p = self.p
+        if c_then < planned + p.flex_stall_window:
+            self._c_anchor[i], self.stalled[i] = np.nan, False
+            return rate
+        if np.isnan(self._c_anchor[i]) or c_then < self._c_anchor[i] - 1e-9:
+            self._c_anchor[i], self._f_anchor[i] = c_then, f
+        elif c_then - self._c_anchor[i] >= p.flex_stall_window:
+            gain = (f - self._f_anchor[i]) / (c_then - self._c_anchor[i])
+            sliding = shear >= self.mu * f / p.grip_safety_margin
+            self.stalled[i] = gain < p.flex_stall_gain_n and sliding
+            self._c_anchor[i], self._f_anchor[i] = c_then, f
+        if rate < 0:
+            self.stalled[i] = False
+        return 0.0 if self.stalled[i] and rate > 0 else rate
 
     def step(self, t: float, dt: float, target, grip_force, normal, shear) -> np.ndarray:
         """Advance by ``dt`` with the skill's closure and grip-force targets and the felt (already
@@ -91,11 +146,8 @@ class ClosedLoopGrip:
         grip = np.asarray(grip_force, dtype=float)
         normal = np.asarray(normal, dtype=float)
         touching = normal > p.touch_force_n
-        # the load the grip must carry: the shear gained since the grip was first established (a
-        # pinch on an object resting on its support has shear of its own; lifting adds the load)
         shear = np.asarray(shear, dtype=float)
-        load = np.where(np.isnan(self._shear0), 0.0, np.maximum(shear - np.nan_to_num(self._shear0), 0.0))
-        f_star = np.maximum(grip, p.grip_safety_margin * load / self.mu)
+        f_star = self._grip_target(grip, shear)
         self.force_target = np.where(grip > 0, f_star, 0.0)
         c_then = self._closure_at(t)
         settled = np.zeros(5, dtype=bool)
@@ -115,6 +167,7 @@ class ClosedLoopGrip:
                 k_meas = float(np.clip(k_meas, 0.5 * p.grip_stiffness_prior_n, 10.0 * p.grip_stiffness_prior_n))
                 self.k_est[i] += 0.05 * (k_meas - self.k_est[i])
             rates[i] = float(np.clip((f_star[i] - normal[i]) / (self.k_est[i] * tau), -rate, rate))
+            rates[i] = self._stall(i, c_then[i], normal[i], shear[i], rates[i], target[i])
         # the four fingers flex under one drive (the right hand's; the thumb is the left hand's):
         # fingers pressing on the same object share the mean flexion rate instead of fighting
         group = force_mode & (np.arange(5) > 0)
@@ -124,13 +177,15 @@ class ClosedLoopGrip:
             c = self.c[i]
             if force_mode[i]:
                 c = min(c + rates[i] * dt, self.c_max)
-                settled[i] = normal[i] >= (1.0 - p.force_jnd) * f_star[i]
+                # reached, or as much as pressing gives: a stalled finger is done
+                settled[i] = normal[i] >= (1.0 - p.force_jnd) * f_star[i] or self.stalled[i]
                 if settled[i] and np.isnan(self._shear0[i]):
                     self._shear0[i] = shear[i]
             else:
                 if not touching[i]:
                     self._contact[i] = False
                     self._shear0[i] = np.nan
+                self._c_anchor[i], self.stalled[i] = np.nan, False
                 if target[i] > c + EPS or (grip[i] > 0 and c < self.c_max):
                     # closing (guarded): stop at the first felt contact; with a grip target keep
                     # searching past the planned closure until something is felt
@@ -153,7 +208,7 @@ class ClosedLoopGrip:
             self.c[i] = max(c, 0.0)
         if group.sum() > 1:                 # the group is settled when its mean force is reached
             ok = np.mean(normal[group]) >= (1.0 - p.force_jnd) * np.mean(f_star[group])
-            settled[group] = ok
+            settled[group] = ok or bool(np.all(settled[group]))
         self._settled = settled
         self._hist.append((t, self.c.copy()))
         if len(self._hist) > 64:

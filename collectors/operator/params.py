@@ -114,6 +114,13 @@ class OperatorParams:
     grip_stiffness_prior_n: float = _p(30.0, "N", "[EST] 10-50 N per unit closure: the operator's first guess of how "
                                                   "much force a finger gains per unit of further flexion at contact, "
                                                   "refined from what is felt")
+    flex_stall_window: float = _p(0.2, "1", "[EST] 0.1-0.3 closure units (~5-8 mm of fingertip travel): the "
+                                            "further flexion over which a finger pressing an object judges "
+                                            "whether pressing on still raises the felt force")
+    flex_stall_gain_n: float = _p(7.5, "N", "[EST] 5-10 N per unit closure, a quarter of grip_stiffness_prior_n: "
+                                            "a felt force that grows less than this per further flexion means the "
+                                            "finger slides over the object instead of pressing it, and she stops "
+                                            "flexing it further")
     contact_integration_ms: float = _p(30.0, "ms", "[EST] 20-40 ms: contact forces are felt (or seen) averaged "
                                                    "over this window, not from one instant")
     force_jnd: float = _p(0.1, "1", "[R] Weber fraction of force perception, 7-12%: Jones, Exp Brain Res (1989); a "

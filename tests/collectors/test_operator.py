@@ -197,6 +197,77 @@ def test_closed_loop_grip_answers_a_fading_touch_at_the_force_loop_rate_not_the_
     assert np.all((grip.c[:2] - c1[:2]) / 0.1 > 2 * loop_rate)
 
 
+def _pinch(grip, obj, shear_of, steps, t0=0.0, force=(3.0, 1.5, 0, 0, 0)):
+    """Run ``grip`` against ``obj`` (a :class:`_Spring`) with the felt shear ``shear_of(c, normal)``."""
+    p = grip.p
+    delay = DelayBuffer(1e-3 * p.reflex_latency_ms)
+    target, force = np.array([1, 1, 0, 0, 0.0]), np.asarray(force, dtype=float)
+    c = grip.c.copy()
+    for k in range(steps):
+        t = t0 + 0.01 * k
+        n = obj.force(c)
+        delay.push(t, np.concatenate([n, shear_of(c, n)]))
+        felt = delay.get(t)
+        c = grip.step(t, 0.01, target, force, felt[:5], felt[5:])
+    return c
+
+
+def test_closed_loop_grip_raises_the_force_when_the_pads_near_slip():
+    """Westling & Johansson: the grip is kept ``grip_safety_margin`` above the slip force of the
+    load, and stays raised until the grip ends. A pad whose shear reaches friction x normal is about
+    to slip, whatever the shear's origin (a shear already there when the grip was established
+    counts too)."""
+    p = OperatorParams()
+    grip = ClosedLoopGrip(p, friction=1.0)
+    obj = _Spring()
+    _pinch(grip, obj, lambda c, n: 0.3 * n, 300)                      # settled, shear well inside the cone
+    assert grip.force_target[:2] == pytest.approx([3.0, 1.5])
+    c = _pinch(grip, obj, lambda c, n: np.minimum(0.95 * n, [3.0, 1.5, 0, 0, 0]), 300, t0=3.0)
+    # the shear reached the slip force of the planned grip: the grip rose to margin x shear / mu
+    assert np.all(grip.force_target[:2] >= p.grip_safety_margin * np.array([3.0, 1.5]) * 0.99)
+    assert np.all(obj.force(c)[:2] >= (1 - p.force_jnd) * grip.force_target[:2])
+    raised = grip.force_target.copy()
+    _pinch(grip, obj, lambda c, n: 0.3 * n, 100, t0=6.0)                  # the load eases: the grip stays up
+    assert np.all(grip.force_target[:2] >= raised[:2] - 1e-9)
+    grip.step(7.0, 0.01, np.zeros(5), np.zeros(5), np.zeros(5), np.zeros(5))   # released
+    _pinch(grip, obj, lambda c, n: 0.3 * n, 300, t0=7.01)                 # a new grip starts from the plan
+    assert grip.force_target[:2] == pytest.approx([3.0, 1.5])
+    # a load on one digit raises the whole grasp by one factor (raising the thumb alone would push
+    # the object off the finger): total shear 4 N on 4.5 N of planned grip -> x 1.25 * 4 / 4.5
+    one = ClosedLoopGrip(p, friction=1.0)
+    _pinch(one, _Spring(), lambda c, n: np.array([4.0 if n[0] > 0.5 else 0.0, 0, 0, 0, 0]), 300)
+    assert one.force_target[:2] == pytest.approx(np.array([3.0, 1.5]) * p.grip_safety_margin * 4.0 / 4.5)
+
+
+def test_closed_loop_grip_stops_flexing_a_finger_that_slides_instead_of_pressing():
+    """A finger flexed past its planned closure whose felt force no longer grows as it flexes on
+    while its pad slides (a thumb curling under a cap's rim) stops flexing after about
+    ``flex_stall_window``; one pressing a stiff object, or a soft one without sliding, does not."""
+    p = OperatorParams()
+
+    class Sliding(_Spring):
+        def force(self, c):        # contact at 0.5, then the force saturates at 1 N whatever the flexion
+            return np.minimum(super().force(c), 1.0)
+
+    def slide(c, n):
+        return np.asarray(n, dtype=float)             # shear = friction x normal: the pad slides
+
+    grip = ClosedLoopGrip(p, friction=1.0)
+    c = _pinch(grip, Sliding(), slide, 500)
+    assert np.all(grip.stalled[:2]) and np.all(grip.settled()[:2])
+    assert np.all(c[:2] > 1.0)                                      # flexed on past the plan first
+    assert np.all(c[:2] < 1.0 + 3 * p.flex_stall_window + 0.05)     # ... then stopped
+    free = ClosedLoopGrip(dataclasses.replace(p, flex_stall_gain_n=0.0), friction=1.0)   # no stall test
+    c_free = _pinch(free, Sliding(), slide, 500)
+    assert np.all(c_free[:2] > c[:2] + 0.5)
+    soft = ClosedLoopGrip(p, friction=1.0)                          # same forces, no slide: flexes on
+    c_soft = _pinch(soft, Sliding(), lambda c, n: np.zeros(5), 500)
+    assert not np.any(soft.stalled) and np.all(c_soft[:2] > c[:2] + 0.5)
+    stiff = ClosedLoopGrip(p, friction=1.0)
+    _pinch(stiff, _Spring(), slide, 300)                            # force grows with flexion: never stalls
+    assert not np.any(stiff.stalled)
+
+
 def test_direct_view_errors_shrink_near_the_hand_and_the_hand_entry_is_seen_without_error():
     rng = np.random.default_rng(0)
     from benchmark.tasks import Pose, SceneState
