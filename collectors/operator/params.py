@@ -33,9 +33,10 @@ class OperatorParams:
                                                 "sd per axis, drawn once per look (per attempt)")
     direct_rot_error_deg: float = _p(2.0, "deg", "[EST] 1-3 deg: yaw error of an object seen directly, sd")
     direct_relative_range_mm: float = _p(100.0, "mm", "[EST] 50-150 mm: direct view: an object this close to the "
-                                                      "robot hand is judged relative to the hand, its pose error "
-                                                      "shrinking in proportion to its distance from the hand (none "
-                                                      "in contact): the relative position of adjacent things is "
+                                                      "robot hand, or to an object nearer the hand (a slot below "
+                                                      "the held plug), is judged relative to it, its own pose "
+                                                      "error shrinking in proportion to the distance (none in "
+                                                      "contact): the relative position of adjacent things is "
                                                       "seen far better than where they are; 0 = off")
     video_delay_ms: float = _p(120.0, "ms", "stereo video glass-to-glass delay, 120 (88-135): Pollen Robotics "
                                              "Reachy 2 latency notes (135 ms on Quest 2); Wi-Fi streaming reports")

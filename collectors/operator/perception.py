@@ -5,8 +5,9 @@
   operator: the stereo video's glass-to-glass delay, the reflex latency of felt forces.
 * :class:`ViewModel` — how seen positions differ from the truth. Direct view (the kinesthetic
   teacher standing at the table): a small pose error per object, drawn once per look, shrinking
-  for an object near the robot hand (``direct_relative_range_mm``: things next to the hand are
-  judged relative to it). Streamed
+  for an object near the robot hand or near an object nearer the hand
+  (``direct_relative_range_mm``: things next to the hand, or next to what it holds, are judged
+  relative to them). Streamed
   stereo video (the VR operator): seen from the head camera, distances along the view ray are
   compressed about the camera by ``hmd_depth_scale`` (directions stay right, so the seen world is
   a scaled copy of the real one: a reach planned from a seen displacement falls short by the
@@ -149,17 +150,26 @@ class ViewModel:
             return p.copy()
         return self.eye + self.depth_scale * (p - self.eye)
 
-    def pose(self, key: str, pose: Pose, hand=None) -> Pose:
-        """The seen pose of an object. ``hand`` (the robot hand's true position), with a
-        ``relative_range``: an object nearer the hand than that is judged against the hand, its
-        error scaled by its distance over the range (a part in the hand is seen where it is in the
-        hand; a slot next to the held plug, where it is relative to the plug)."""
+    def _relative(self, key: str, pose: Pose, refs) -> tuple[float, np.ndarray, float] | None:
+        """How ``key`` is judged against the nearest reference in ``refs`` ([(position, (seen
+        offset, seen yaw error) or None for the hand)]): (k, the reference's offset, its yaw
+        error), k = distance / ``relative_range`` (1: beyond it, judged on its own)."""
+        if self.relative_range <= 0 or not refs:
+            return None
+        d = [float(np.linalg.norm(np.asarray(pose.pos) - r)) for r, _ in refs]
+        i = int(np.argmin(d))
+        ref_off, ref_yaw = refs[i][1] if refs[i][1] is not None else (np.zeros(3), 0.0)
+        return min(1.0, d[i] / self.relative_range), ref_off, ref_yaw
+
+    def _seen_pose(self, key: str, pose: Pose, rel) -> tuple[Pose, tuple[np.ndarray, float]]:
         off, yaw = self._object_bias(key, pose.pos)
-        if hand is not None and self.relative_range > 0:
-            k = min(1.0, float(np.linalg.norm(np.asarray(pose.pos) - np.asarray(hand))) / self.relative_range)
-            off, yaw = k * off, k * yaw
+        if rel is not None:
+            # judged against an adjacent reference: its error shrinks with the distance, and it is
+            # seen where it is relative to the reference as the reference is seen
+            k, ref_off, ref_yaw = rel
+            off, yaw = k * off + (1.0 - k) * ref_off, k * yaw + (1.0 - k) * ref_yaw
         R = axis_angle_mat((0, 0, 1), yaw) @ pose.mat
-        return Pose(self.point(pose.pos + off), mat_to_quat(R))
+        return Pose(self.point(pose.pos + off), mat_to_quat(R)), (off, yaw)
 
     def hand_pose(self, pose: Pose) -> Pose:
         """The robot hand (a task's ``"hand"`` scene entry, the tcp): seen like the tcp, through
@@ -167,8 +177,24 @@ class ViewModel:
         return Pose(self.point(pose.pos), np.asarray(pose.quat, dtype=float).copy())
 
     def scene(self, scene: SceneState, hand=None) -> SceneState:
-        return SceneState({k: self.hand_pose(v) if k == HAND_KEY else self.pose(k, v, hand)
-                           for k, v in scene.objects.items()}, dict(scene.values))
+        """The seen scene. ``hand`` (the robot hand's true position), with a ``relative_range``:
+        the relative position of adjacent things is seen far better than where they are. Taken
+        from the hand outwards, each object is judged against the nearest of the hand and the
+        objects nearer the hand: its own error scaled by its distance from that reference over
+        the range, plus (the rest) the reference's error. A part in the hand is seen about where
+        it is in the hand; a slot just below the held plug, about where it is relative to the
+        plug, wherever the plug is seen; a far object, on its own."""
+        objs = {k: v for k, v in scene.objects.items() if k != HAND_KEY}
+        for k, v in objs.items():           # errors drawn in scene order, whatever the judging order
+            self._object_bias(k, v.pos)
+        seen = {k: self.hand_pose(v) for k, v in scene.objects.items() if k == HAND_KEY}
+        refs = [] if hand is None else [(np.asarray(hand, dtype=float), None)]
+        order = sorted(objs, key=lambda k: 0.0 if hand is None else float(np.linalg.norm(objs[k].pos - refs[0][0])))
+        for k in order:
+            seen[k], err = self._seen_pose(k, objs[k], self._relative(k, objs[k], refs))
+            if hand is not None:
+                refs.append((np.asarray(objs[k].pos, dtype=float), err))
+        return SceneState({k: seen[k] for k in scene.objects}, dict(scene.values))
 
 
 @dataclass

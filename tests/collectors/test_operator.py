@@ -284,3 +284,25 @@ def test_direct_view_errors_shrink_near_the_hand_and_the_hand_entry_is_seen_with
     # without a hand position (or range 0) every object keeps its full error
     full = v.scene(scene)
     assert np.allclose(full.objects["near"].pos - scene.objects["near"].pos, v._bias["near"][0])
+
+
+def test_direct_view_judges_a_slot_against_the_held_plug_next_to_it():
+    """Adjacent things are judged against each other: a slot 2 cm below a plug held 4 cm from the
+    hand is seen with a fifth of its own error relative to the plug, the rest of its seen error
+    being the plug's; judged against the hand alone it would keep 60 % of its own error."""
+    from benchmark.tasks import Pose, SceneState
+    q = np.array([1.0, 0, 0, 0])
+    hand = np.array([0.5, 0.0, 0.1])
+    scene = SceneState({"plug": Pose(hand - [0, 0, 0.04], q), "slot": Pose(hand - [0, 0, 0.06], q),
+                        "hand": Pose(hand, q)})
+    rel = []
+    for seed in range(200):
+        v = ViewModel(np.random.default_rng(seed), 0.002, np.radians(2.0), relative_range=0.1)
+        seen = v.scene(scene, hand=hand)
+        err = {k: seen.objects[k].pos - scene.objects[k].pos for k in ("plug", "slot")}
+        assert np.allclose(err["plug"], 0.4 * v._bias["plug"][0])
+        assert np.allclose(err["slot"] - err["plug"], 0.2 * (v._bias["slot"][0] - err["plug"]))
+        rel.append(np.linalg.norm(err["slot"] - err["plug"]))
+    # relative error: sd ~ 0.2 * sqrt(2^2 + 0.8^2) mm per axis, far below the 0.6 x 2 mm against the hand
+    assert np.median(rel) < 0.5 * np.sqrt(3) * 0.6 * 0.002
+
