@@ -102,7 +102,8 @@ class Phase:
     starts; true skips it (e.g. further twist cycles once the cap is off). ``meta``: free-form
     hints for executors; ``meta["press"]`` marks a phase that works the held part against a
     resistance (pressed into a socket, turned against its thread), so a change of the load felt
-    at the fingers is expected there, not a collision.
+    at the fingers is expected there, not a collision, and a rise of the felt grip is the push
+    coming through the part (the fingers do not ease off).
     """
 
     name: str

@@ -60,6 +60,8 @@ PINCH_PITCH, PINCH_AHEAD, PINCH_BELOW = np.radians(35.0), 0.008, 0.010
 #: than a careful hand's endpoint scatter (1-2 mm), so the blades do not drag over the face and
 #: lever the part in the fingers while it is moved sideways; seating then lowers them by feel
 ALIGN_HOVER = 0.005
+#: prong tips this deep (m) below the face: inside the slot entries, above the contact springs
+ENTRY_DEPTH = 0.0015
 #: metal blades on brass springs: a stiff contact (~0.5 mm penetration when knocked in) so that a
 #: 1.5 mm blade cannot sink into a part and be squeezed out sideways
 HARD = (0.004, 1.0)
@@ -252,12 +254,14 @@ class ChargerPlugging(Task):
         trim = np.zeros(3)       # learnt horizontal offset between commanded and reached tcp
         press = {"felt": 0.0, "sink": 0.0}     # felt grip (N) while seating, how far to press (m)
 
-        def plug_goal(height: float, learn: bool = True, spiral: bool = False, leash: float = 0.004):
+        def plug_goal(height: float, learn: bool = True, spiral: bool = False, leash: float = 0.004,
+                      stop_in_slots: bool = False):
             """tcp pose that puts the prong tips ``height`` above (negative: below) the face,
             aligned with the slots, from the perceived grasp (charger and hand as seen now). The
             arm's impedance servo settles a millimetre or so short of a target under the hand's
             load; the operator corrects by what they see: the horizontal residual is integrated
-            into ``trim`` (at most ``leash`` away from where the phase started). ``spiral``: feel for
+            into ``trim`` (at most ``leash`` away from where the phase started). ``stop_in_slots``: once
+            the prong tips are seen inside the slot entries, stay where the hand is. ``spiral``: feel for
             the slots as people do with a plug, circling
             outwards around the aligned pose (0.7 mm per turn, a turn a second, up to 4 mm) while
             pressing lightly on the face, regulated by the felt grip."""
@@ -266,6 +270,11 @@ class ChargerPlugging(Task):
 
             def f(s: SceneState):
                 so, c, h = s.objects["socket"], s.objects["charger"], s.objects["hand"]
+                if stop_in_slots and s.values["prong_depth"] >= ENTRY_DEPTH:
+                    # the blades dropped into the slot entries while hovering low (the hand's
+                    # endpoint scatter): the slots have aligned them; stay, since moving on
+                    # sideways would lever the part in the fingers (``aligned`` then ends the phase)
+                    return h.pos.copy(), h.mat.copy()
                 R_goal = nearest_symmetric(so.mat, c.mat, 2)
                 local = np.array([0.0, 0.0, fh + L + height])
                 if spiral:
@@ -292,17 +301,20 @@ class ChargerPlugging(Task):
             return pc.scene.values["prong_depth"] >= L - v["lead_in"] - 0.001
 
         def seated(pc: Percept) -> bool:
-            # (called every step of the phase: also what the fingers feel, for the next target)
+            # (called every step once the prongs are down at the face, within the phase's tol:
+            # also what the fingers feel, for the next target)
             press["felt"] = float(np.sum(pc.fingertip_force[:3]))
             # both prong tips inside their slots (they drop into the entry above the springs), or
-            # time to push anyway
-            return pc.scene.values["prong_depth"] >= 0.0015 or pc.phase_time > 10.0
+            # time to push anyway (the phase's timeout, when the hand never got down that far)
+            return pc.scene.values["prong_depth"] >= ENTRY_DEPTH or pc.phase_time > 10.0
 
         def carried(pc: Percept) -> bool:
             press["base"] = float(np.sum(pc.fingertip_force[:3]))      # the grip felt in free air
             return True
 
         def aligned(pc: Percept) -> bool:
+            if pc.scene.values["prong_depth"] >= ENTRY_DEPTH:      # dropped into the slots already
+                return True
             so, c = pc.scene.objects["socket"], pc.scene.objects["charger"]
             tip_mid = c.pos - c.mat[:, 2] * L
             err = (tip_mid - so.pos) @ so.mat
@@ -320,9 +332,12 @@ class ChargerPlugging(Task):
             Phase("carry", grasp, rot, closure=close, grip_force=hold, speed=0.15, tol=0.006,
                   update=plug_goal(0.03, learn=False), done=carried),
             Phase("align", grasp, rot, closure=close, grip_force=hold, speed=0.04, tol=0.0015, hold_s=0.3,
-                  timeout_s=6.0, update=plug_goal(ALIGN_HOVER), done=aligned),
-            Phase("seat", grasp, rot, closure=close, grip_force=hold, speed=0.02, tol=0.01,
-                  update=plug_goal(-0.0015, learn=False, spiral=True), done=seated, meta={"press": True}),
+                  timeout_s=6.0, update=plug_goal(ALIGN_HOVER, stop_in_slots=True), done=aligned),
+            # seat: come down until the prongs rest on the face (tol: the goal is below it; with a
+            # tighter tol a person pushes on at the blocked hand, with a looser one she never comes
+            # down from the hover), press lightly by feel until they drop into the slot entries
+            Phase("seat", grasp, rot, closure=close, grip_force=hold, speed=0.02, tol=0.004, timeout_s=10.0,
+                  update=plug_goal(-ENTRY_DEPTH, learn=False, spiral=True), done=seated, meta={"press": True}),
             Phase("insert", grasp, rot, closure=close, grip_force=push, speed=0.01, tol=0.002, hold_s=0.3,
                   timeout_s=8.0, update=plug_goal(-L - 0.004), done=inserted, meta={"press": True}),
         ])

@@ -135,9 +135,12 @@ class ClosedLoopGrip:
             self.stalled[i] = False
         return 0.0 if self.stalled[i] and rate > 0 else rate
 
-    def step(self, t: float, dt: float, target, grip_force, normal, shear) -> np.ndarray:
+    def step(self, t: float, dt: float, target, grip_force, normal, shear, pushing: bool = False) -> np.ndarray:
         """Advance by ``dt`` with the skill's closure and grip-force targets and the felt (already
-        delayed) normal and shear forces, all (5,). Returns the closure (5,)."""
+        delayed) normal and shear forces, all (5,). Returns the closure (5,). ``pushing``: the held
+        part is being pushed against a resistance; a felt force above the target is then the push
+        coming through the part, and the fingers do not ease off (grip force rises with the load
+        force, Flanagan & Wing 1993; opening the thumb would let the part turn out of the hand)."""
         p = self.p
         rate = 1.0 / p.finger_close_time_s
         tau = 1e-3 * p.grip_force_time_constant_ms
@@ -166,7 +169,7 @@ class ClosedLoopGrip:
                 k_meas = (normal[i] - self._f_on[i]) / dc_felt
                 k_meas = float(np.clip(k_meas, 0.5 * p.grip_stiffness_prior_n, 10.0 * p.grip_stiffness_prior_n))
                 self.k_est[i] += 0.05 * (k_meas - self.k_est[i])
-            rates[i] = float(np.clip((f_star[i] - normal[i]) / (self.k_est[i] * tau), -rate, rate))
+            rates[i] = float(np.clip((f_star[i] - normal[i]) / (self.k_est[i] * tau), 0.0 if pushing else -rate, rate))
             rates[i] = self._stall(i, c_then[i], normal[i], shear[i], rates[i], target[i])
         # the four fingers flex under one drive (the right hand's; the thumb is the left hand's):
         # fingers pressing on the same object share the mean flexion rate instead of fighting

@@ -304,7 +304,9 @@ class HumanOperator:
                 self._check_slip(t, force, felt is not None)
         # fingers
         if felt is not None:
-            self._c = self.grip.step(t, dt, self._closure_target, self._grip_target, felt[0], felt[1])
+            ph = self.phase      # pushing the held part against a resistance (``Phase.meta["press"]``)
+            pushing = bool(self.held and ph is not None and ph.meta.get("press"))
+            self._c = self.grip.step(t, dt, self._closure_target, self._grip_target, felt[0], felt[1], pushing)
         else:
             self._c = self.grip.step(t, dt, self._closure_target, self._grip_target, seen.normal)
         pos, rot = self.hand_pose(t)

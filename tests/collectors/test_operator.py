@@ -306,3 +306,22 @@ def test_direct_view_judges_a_slot_against_the_held_plug_next_to_it():
     # relative error: sd ~ 0.2 * sqrt(2^2 + 0.8^2) mm per axis, far below the 0.6 x 2 mm against the hand
     assert np.median(rel) < 0.5 * np.sqrt(3) * 0.6 * 0.002
 
+
+def test_closed_loop_grip_does_not_ease_off_while_pushing_the_held_part():
+    """A felt force above the target eases the finger off, except while the held part is pushed
+    against a resistance: then the excess is the push coming through the part, and opening the
+    thumb would let the part turn out of the hand."""
+    p = OperatorParams()
+    target, force = np.array([1, 1, 0, 0, 0.0]), np.array([3.0, 1.5, 0, 0, 0])
+    closures = {}
+    for pushing in (False, True):
+        grip = ClosedLoopGrip(p, friction=1.0)
+        obj = _Spring()
+        _pinch(grip, obj, lambda c, n: 0.3 * n, 300)                 # settled on the planned grip
+        c_held = grip.c.copy()
+        for k in range(100):                                         # the push adds 6 N at every pad
+            n = obj.force(grip.c) + np.array([6.0, 6.0, 0, 0, 0])
+            grip.step(3.0 + 0.01 * k, 0.01, target, force, n, 0.3 * n, pushing=pushing)
+        closures[pushing] = grip.c[:2] - c_held[:2]
+    assert np.all(closures[False] < -0.1)        # eased off: the felt force was above the target
+    assert np.all(closures[True] >= -1e-9)       # held its flexion
