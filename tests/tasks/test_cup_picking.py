@@ -62,14 +62,16 @@ def test_cup_buckles_when_the_hand_squeeze_exceeds_the_threshold(env):
     def ramp(name, t, a):
         if name == "grasp":
             a[-5:] = np.where(a[-5:] > 0, 0.3 + 6.0 * t, 0.0)
-        totals.append((task.squeeze_force(env.world.data), task.crushed))
+        totals.append((task.squeeze_force(env.world.data), task.crushed, task.dent(env.world.data)))
         return a
     status = run_skill(env, 0, ramp)
     assert status == "cup_crushed"
-    before = [f for f, crushed in totals if not crushed]
-    assert max(before) <= task.params.crush_force          # observed at the policy rate
-    assert task.peak_squeeze > task.params.crush_force     # the 100 Hz check saw it pass 3 N
-    assert task.dent(env.world.data) > 0.004               # and the wall gave way
+    before = [(f, d) for f, crushed, d in totals if not crushed]
+    assert max(f for f, _ in before) <= task.params.crush_force     # observed at the policy rate
+    assert task.peak_squeeze > task.params.crush_force              # the 100 Hz check saw it pass 3 N
+    # and the wall gave way: within one policy period of the buckling the panel has caved in to
+    # more than twice the deepest dent the intact wall took under the rising squeeze
+    assert task.dent(env.world.data) > 2.0 * max(d for _, d in before) > 0.0
 
 
 def _firm(name, t, a):
