@@ -75,7 +75,7 @@ class ClosedLoopGrip:
         self._c_on = np.zeros(5)
         self._f_on = np.zeros(5)
         self.k_est = np.full(5, self.p.grip_stiffness_prior_n)
-        self._shear0 = np.full(5, np.nan)
+        self._established = np.zeros(5, dtype=bool)     # reached its force once, still touching
         self._c_anchor = np.full(5, np.nan)
         self._f_anchor = np.zeros(5)
         self.stalled = np.zeros(5, dtype=bool)
@@ -101,7 +101,7 @@ class ClosedLoopGrip:
         ends (Johansson & Westling 1987: the slip-triggered increase sets a new grip-to-load
         ratio). A later, larger grip of the skill (pressing a plunger) is not raised by a factor
         learnt on the smaller one."""
-        established = ~np.isnan(self._shear0) & (grip > 0)
+        established = self._established & (grip > 0)
         need = 1.0
         if established.any():
             need = max(need, self.p.grip_safety_margin * float(shear[established].sum()) / (
@@ -182,12 +182,11 @@ class ClosedLoopGrip:
                 c = min(c + rates[i] * dt, self.c_max)
                 # reached, or as much as pressing gives: a stalled finger is done
                 settled[i] = normal[i] >= (1.0 - p.force_jnd) * f_star[i] or self.stalled[i]
-                if settled[i] and np.isnan(self._shear0[i]):
-                    self._shear0[i] = shear[i]
+                self._established[i] |= settled[i]
             else:
                 if not touching[i]:
                     self._contact[i] = False
-                    self._shear0[i] = np.nan
+                    self._established[i] = False
                 self._c_anchor[i], self.stalled[i] = np.nan, False
                 if target[i] > c + EPS or (grip[i] > 0 and c < self.c_max):
                     # closing (guarded): stop at the first felt contact; with a grip target keep
