@@ -150,16 +150,15 @@ class ViewModel:
             return p.copy()
         return self.eye + self.depth_scale * (p - self.eye)
 
-    def _relative(self, key: str, pose: Pose, refs) -> tuple[float, np.ndarray, float] | None:
-        """How ``key`` is judged against the nearest reference in ``refs`` ([(position, (seen
-        offset, seen yaw error) or None for the hand)]): (k, the reference's offset, its yaw
-        error), k = distance / ``relative_range`` (1: beyond it, judged on its own)."""
+    def _relative(self, pose: Pose, refs) -> tuple[float, np.ndarray, float] | None:
+        """How an object at ``pose`` is judged against the nearest reference in ``refs``
+        ([(position, (seen offset, seen yaw error))]): (k, that offset, that yaw error),
+        k = distance / ``relative_range`` (1: beyond it, judged on its own)."""
         if self.relative_range <= 0 or not refs:
             return None
         d = [float(np.linalg.norm(np.asarray(pose.pos) - r)) for r, _ in refs]
         i = int(np.argmin(d))
-        ref_off, ref_yaw = refs[i][1] if refs[i][1] is not None else (np.zeros(3), 0.0)
-        return min(1.0, d[i] / self.relative_range), ref_off, ref_yaw
+        return (min(1.0, d[i] / self.relative_range), *refs[i][1])
 
     def _seen_pose(self, key: str, pose: Pose, rel) -> tuple[Pose, tuple[np.ndarray, float]]:
         off, yaw = self._object_bias(key, pose.pos)
@@ -188,10 +187,10 @@ class ViewModel:
         for k, v in objs.items():           # errors drawn in scene order, whatever the judging order
             self._object_bias(k, v.pos)
         seen = {k: self.hand_pose(v) for k, v in scene.objects.items() if k == HAND_KEY}
-        refs = [] if hand is None else [(np.asarray(hand, dtype=float), None)]
+        refs = [] if hand is None else [(np.asarray(hand, dtype=float), (np.zeros(3), 0.0))]
         order = sorted(objs, key=lambda k: 0.0 if hand is None else float(np.linalg.norm(objs[k].pos - refs[0][0])))
         for k in order:
-            seen[k], err = self._seen_pose(k, objs[k], self._relative(k, objs[k], refs))
+            seen[k], err = self._seen_pose(k, objs[k], self._relative(objs[k], refs))
             if hand is not None:
                 refs.append((np.asarray(objs[k].pos, dtype=float), err))
         return SceneState({k: seen[k] for k in scene.objects}, dict(scene.values))
