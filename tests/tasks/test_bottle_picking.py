@@ -104,14 +104,13 @@ def test_oracle_places_the_bottle_upright_in_the_zone(env):
     assert r.fingertip_force[:, :3].sum(1).max() > 4.0
 
 
-def test_opening_the_hand_while_carrying_drops_the_bottle(env):
-    def open_in_carry(name, t, a):
-        if name == "carry" and t > 0.3:
-            n = env.hand.n_act
-            a[6:6 + n] = env.hand.open_ctrl
-            a[-5:] = 0.0
-        return a
-    assert run_skill(env, 1, open_in_carry) == "dropped"
+def test_opening_the_hand_while_carrying_drops_the_bottle(env, let_go):
+    """Open the hand while carrying: ``dropped``, on every seed of three where the bottle was still
+    held when the hand opened (the outcome of one seed must not rest on the solver build)."""
+    runs = [let_go(env, s, "carry", 0.3) for s in (1, 2, 3)]
+    held = [r for r in runs if r.status_at_release == "running"]
+    assert len(held) >= 2, runs
+    assert all(r.status == "dropped" for r in held), runs
 
 
 def test_a_bottle_leaning_past_its_tipping_angle_falls_over_and_is_tipped(env):

@@ -104,13 +104,20 @@ def test_squeezing_too_hard_crushes_the_cup(env):
     assert run_skill(env, 1, squeeze) == "cup_crushed"
 
 
-def test_opening_the_hand_while_carrying_drops_the_cup(env):
-    def open_in_carry(name, t, a):
-        if name == "carry" and t > 0.3:
-            a[6:6 + env.hand.n_act] = env.hand.open_ctrl
-            a[-5:] = 0.0
-        return a
-    assert run_skill(env, 2, open_in_carry) == "dropped"
+def test_opening_the_hand_while_carrying_drops_the_cup(env, let_go):
+    """Open the hand while carrying: the cup leaves the hand, ``dropped``. Asserted on every seed of
+    three where the cup was still held and intact when the hand opened: whether the oracle's own
+    lift stays under the 3 N buckling force is a near thing (its peak squeeze is 1.8-2.8 N over
+    seeds 0-19) that a solver release can tip (seed 2 peaks at 2.40 N with mujoco 4.0.1, 3.27 N with
+    4.1.0, where a third pad contact appears at the lift's onset and crushes it before the hand
+    opens). If the opening fingers squeeze the cup first, that squeeze is above the buckling force."""
+    crush = env.task.params.crush_force
+    runs = [let_go(env, s, "carry", 0.3, probe=lambda e: e.task.peak_squeeze) for s in (2, 3, 4)]
+    held = [r for r in runs if r.status_at_release == "running"]
+    assert len(held) >= 2, runs
+    for r in held:
+        assert r.status == "dropped" or (r.status == "cup_crushed" and r.squeeze_after > crush), r
+    assert any(r.status == "dropped" for r in held), runs
 
 
 def test_doing_nothing_times_out():

@@ -94,13 +94,13 @@ def test_squeezing_too_hard_cracks_the_egg(env):
     assert run_skill(env, 1, squeeze) == "egg_cracked"
 
 
-def test_letting_go_right_after_the_lift_drops_the_egg(env):
-    def open_in_lift(name, t, a):
-        if name == "lift" and t > 0.55:
-            a[6:6 + env.hand.n_act] = env.hand.open_ctrl
-            a[-5:] = 0.0
-        return a
-    assert run_skill(env, 2, open_in_lift) == "dropped"
+def test_letting_go_right_after_the_lift_drops_the_egg(env, let_go):
+    """Let go just after the lift: ``dropped``, on every seed of three where the egg was still held
+    and whole when the hand opened."""
+    runs = [let_go(env, s, "lift", 0.55) for s in (2, 3, 4)]
+    held = [r for r in runs if r.status_at_release == "running"]
+    assert len(held) >= 2, runs
+    assert all(r.status == "dropped" for r in held), runs
 
 
 def test_putting_it_back_into_its_own_cup_is_misplaced(env):
