@@ -8,3 +8,15 @@ if _os.environ["MUJOCO_GL"] == "egl":
     _os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
 
 __version__ = "0.1.0"
+
+
+def __getattr__(name: str):
+    """``benchmark.make`` (and ``benchmark.KinedexEnv``) without importing MuJoCo at ``import benchmark``."""
+    if name in ("make", "KinedexEnv"):
+        from . import env
+
+        return getattr(env, name)
+    raise AttributeError(f"module 'benchmark' has no attribute {name!r}")
+
+
+__all__ = ["KinedexEnv", "__version__", "make"]
