@@ -31,7 +31,7 @@ __all__ = [*_EXPORTS, "__version__"]
 
 def __getattr__(name: str):
     if name == "__version__":
-        from .version import package_version
+        from benchmark.provenance import package_version
 
         return package_version()
     if name in _EXPORTS:

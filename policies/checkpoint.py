@@ -3,7 +3,8 @@
 Keys of a checkpoint (``torch.save`` of a dict of plain python types and tensors, loadable with
 ``weights_only=True``): ``format``, ``config`` (DiffusionConfig as dict), ``variant``, ``model``,
 ``ema`` (or None), ``optimizer``, ``normalizer``, ``dataset_fingerprint``, ``package_version``,
-``code_hash``, ``torch_version``, ``step``, ``epoch``, ``steps_per_epoch``, ``total_steps``, ``seed``.
+``code_hash``, ``torch_version``, ``provenance`` (versions of mujoco, pin, placo, torch, numpy and the git
+commit, :func:`benchmark.provenance.provenance`), ``step``, ``epoch``, ``steps_per_epoch``, ``total_steps``, ``seed``.
 Files are written atomically (temporary file in the same folder, then ``os.replace``).
 """
 
@@ -16,10 +17,11 @@ from typing import Any
 
 import torch
 
+from benchmark.provenance import package_version, provenance
+
 from .diffusion.configuration import DiffusionConfig
 from .diffusion.modeling import DiffusionPolicy
 from .normalizer import Normalizer
-from .version import package_version
 
 FORMAT = "kinedex-bench/diffusion-policy/v1"
 
@@ -42,6 +44,7 @@ def save_checkpoint(path: str | os.PathLike, payload: dict[str, Any]) -> Path:
         "package_version": package_version(),
         "code_hash": code_hash(),
         "torch_version": str(torch.__version__),
+        "provenance": provenance(),
         **payload,
     }
     tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
@@ -73,7 +76,8 @@ def load_policy(path: str | os.PathLike, device: str | torch.device = "cpu", use
     policy.to(device).eval()
     policy.checkpoint_info = {
         k: ckpt.get(k)
-        for k in ("variant", "step", "epoch", "dataset_fingerprint", "package_version", "code_hash", "seed")
+        for k in ("variant", "step", "epoch", "dataset_fingerprint", "package_version", "code_hash", "seed",
+                  "provenance")
     }
     policy.checkpoint_info["metadata"] = dict(ckpt.get("metadata") or {})
     return policy

@@ -31,9 +31,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from benchmark.provenance import package_version
 from reports import figures as F
 from reports import paper
 from reports import tables as T
+from reports import versions as V
 from reports.schema import (
     STUDIES,
     TRIAL_COLUMNS,
@@ -180,15 +182,6 @@ def _records(df: pd.DataFrame) -> list[dict]:
     return [_jsonable(r) for r in df.to_dict(orient="records")]
 
 
-def _package_version() -> str:
-    try:
-        from importlib.metadata import version
-
-        return version("kinedex-bench")
-    except Exception:
-        return "unknown"
-
-
 def _resolve_expected(expected, layout: RunLayout) -> tuple[Expected, str]:
     if expected is None:
         if layout.expected_json.is_file():
@@ -296,7 +289,12 @@ def build_report(
     except ValueError:
         trials_rel = str(trials_path)
 
+    header = [h for h in (V.header_line(run_info),) if h]
+    mix = V.mix_warning(run_info)
+    if mix:
+        header.append(f"WARNING: {mix}")
     provenance = [
+        *header,
         f"run directory: {layout.run_dir.resolve()}",
         f"trials table: {trials_rel} ({len(trials)} trials: "
         + ", ".join(f"{s} {n}" for s, n in study_counts.items())
@@ -315,7 +313,7 @@ def build_report(
     if not run_info:
         provenance.append("run info: none recorded (results/run_info.json absent)")
     provenance += [
-        f"report generated {generated_at} by reports.build (kinedex-bench {_package_version()})",
+        f"report generated {generated_at} by reports.build (kinedex-bench {package_version()})",
         f"paper numbers: {paper.SOURCE_LONG}",
     ]
 
@@ -398,13 +396,13 @@ def build_report(
     sections.append(Section("Trials table schema", raw_md=describe_schema()))
 
     elapsed = time.perf_counter() - t0
-    md = _render_markdown(sections, tables, fig_paths)
+    md = _render_markdown(sections, tables, fig_paths, header)
     mark("report.md").write_text(md)
-    mark("report.html").write_text(_render_html(sections, tables, fig_paths))
+    mark("report.html").write_text(_render_html(sections, tables, fig_paths, header))
 
     summary = {
         "generated_at": generated_at,
-        "generated_by": f"reports.build (kinedex-bench {_package_version()})",
+        "generated_by": f"reports.build (kinedex-bench {package_version()})",
         "run_dir": str(layout.run_dir.resolve()),
         "trials_file": trials_rel,
         "n_trials": len(trials),
@@ -422,6 +420,7 @@ def build_report(
         },
         "missing": missing,
         "problems": problems,
+        "version_warning": mix,
         "run_info": _jsonable(run_info),
         "paper": paper.as_dict(),
         "build_seconds": round(elapsed, 3),
@@ -435,9 +434,11 @@ def build_report(
 # rendering
 # --------------------------------------------------------------------------------------------
 def _render_markdown(
-    sections: list[Section], tables: dict[str, pd.DataFrame], figs: dict[str, Path | None]
+    sections: list[Section], tables: dict[str, pd.DataFrame], figs: dict[str, Path | None], header=()
 ) -> str:
     lines = ["# KineDex benchmark report", ""]
+    if header:
+        lines += [*(f"**{h}**  " for h in header), ""]
     for s in sections:
         lines += [f"## {s.title}", ""]
         for p in s.paragraphs:
@@ -474,6 +475,7 @@ td.missing{background:#fde8e8;color:#a00;font-weight:600}
 figure{margin:1em 0}figure img{max-width:100%;border:1px solid #eee}
 figcaption{font-size:.88em;color:#444}.scroll{overflow-x:auto}
 code{background:#f5f5f5;padding:0 .2em}
+.header{color:#444;margin:.2em 0}.warning{background:#fff3cd;border:1px solid #e0c060;padding:.4em .6em}
 """
 
 
@@ -488,7 +490,7 @@ def _schema_html() -> str:
 
 
 def _render_html(
-    sections: list[Section], tables: dict[str, pd.DataFrame], figs: dict[str, Path | None]
+    sections: list[Section], tables: dict[str, pd.DataFrame], figs: dict[str, Path | None], header=()
 ) -> str:
     out = [
         "<!DOCTYPE html>",
@@ -496,6 +498,7 @@ def _render_html(
         "<title>KineDex benchmark report</title>",
         f"<style>{_CSS}</style></head><body>",
         "<h1>KineDex benchmark report</h1>",
+        *(f'<p class="{"warning" if h.startswith("WARNING") else "header"}">{html.escape(h)}</p>' for h in header),
     ]
     for s in sections:
         out.append(f"<h2>{html.escape(s.title)}</h2>")

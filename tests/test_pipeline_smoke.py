@@ -59,5 +59,14 @@ def test_smoke_bench_survives_a_kill_and_reports_what_it_ran(tmp_path):
     timings = pd.read_csv(run / "results" / "job_timings.csv")
     assert len(timings) == summary["jobs"] and timings.wall_s.notna().all(), "every job says how long it took"
     assert (timings.wall_s >= 0).all() and timings[timings.kind == "train"].wall_s.min() > 0
-    stage_times = json.loads((run / "results" / "run_info.json").read_text())["stage_times"]
-    assert {"collect", "preprocess", "train", "eval"} <= set(stage_times)
+    info = json.loads((run / "results" / "run_info.json").read_text())
+    assert {"collect", "preprocess", "train", "eval"} <= set(info["stage_times"])
+    # the run says which simulator and libraries made it, in run_info.json and in the report's header
+    from benchmark.provenance import git_state, versions
+
+    assert info["versions"] == versions() and info["git_commit"] == git_state()[0]
+    assert [g["jobs"] for g in info["job_versions"]] == [summary["jobs"]], "one set of versions for every job"
+    head = (report / "report.md").read_text().splitlines()[2]
+    for name in ("mujoco", "pin", "placo", "torch", "numpy"):
+        assert f"{name} {versions()[name]}" in head, head
+    assert "WARNING" not in (report / "report.md").read_text()

@@ -16,6 +16,9 @@ def add_arguments(p) -> None:
     p.add_argument("--only", help="run only these stages (and their inputs), e.g. collect or collect,preprocess; "
                                   "valid: collect, preprocess, quality, train, eval")
     p.add_argument("--collectors", help="collectors of the collection comparison, e.g. kinesthetic,teleop,myplugin")
+    p.add_argument("--allow-version-change", action="store_true",
+                   help="resume a run whose finished jobs were made with other versions of mujoco, pin, placo, "
+                        "torch, numpy or Python (refused by default: the report then warns that it mixes them)")
     add_json_flag(p)
 
 
@@ -33,7 +36,8 @@ def run(args) -> int:
     ex = make_executor(args.executor, args.workers, **kw)
     summary = run_bench(args.profile, out=args.out, executor=ex,
                         collectors=tuple(c for c in (args.collectors or "").split(",") if c),
-                        only=tuple(s for s in (args.only or "").split(",") if s))
+                        only=tuple(s for s in (args.only or "").split(",") if s),
+                        allow_version_change=args.allow_version_change)
     if args.json:
         emit_json(summary)
     else:

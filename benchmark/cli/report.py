@@ -20,8 +20,14 @@ def run(args) -> int:
 
     if not (Path(args.run) / "results" / "trials.csv").exists():
         raise FileNotFoundError(f"{args.run} has no results/trials.csv: run `kinedex-bench bench` first")
+    import json
+    import sys
+
     paths = build_report(args.run, args.out)
-    out = {"run": args.run, "files": {k: str(v) for k, v in paths.items()}}
+    warning = json.loads(Path(paths["summary.json"]).read_text()).get("version_warning")
+    if warning:
+        print(f"kinedex-bench report: WARNING: {warning}", file=sys.stderr)
+    out = {"run": args.run, "files": {k: str(v) for k, v in paths.items()}, "version_warning": warning}
     if args.json:
         emit_json(out)
     else:

@@ -20,6 +20,8 @@ from typing import Any
 
 import numpy as np
 
+from benchmark.provenance import package_version, provenance
+
 FORMAT_NAME = "kinedex-bench/episode-store"
 FORMAT_VERSION = 1
 MANIFEST_NAME = "kinedex_manifest.json"
@@ -39,13 +41,6 @@ def utc_now() -> str:
     return _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
 
 
-def package_version() -> str:
-    try:
-        from benchmark import __version__
-
-        return str(__version__)
-    except Exception:  # pragma: no cover - only when imported outside the package
-        return "unknown"
 
 
 # --------------------------------------------------------------------------- JSON normalisation
@@ -87,7 +82,7 @@ def new_manifest(attrs: dict, zarr_format: int, chunk_frames: dict[str, int]) ->
         "format_version": FORMAT_VERSION,
         "zarr_format": zarr_format,
         "created_at": utc_now(),
-        "created_by": {"package": "kinedex-bench", "version": package_version()},
+        "created_by": {"package": "kinedex-bench", "version": package_version(), **provenance()},
         "attrs": attrs,
         "chunk_frames": chunk_frames,
         "schema": None,  # {key: {"shape": [per-frame dims], "dtype": "<f4", "chunks": int}} after 1st episode

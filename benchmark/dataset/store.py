@@ -40,6 +40,7 @@ from ._format import (
     default_chunk_frames,
     new_manifest,
     package_version,
+    provenance,
     read_manifest,
     to_jsonable,
     utc_now,
@@ -125,6 +126,7 @@ def _prepare_meta(meta: dict) -> dict:
     for k, v in META_DEFAULTS.items():
         m.setdefault(k, copy.deepcopy(v))
     m.setdefault("version", package_version())
+    m.setdefault("provenance", provenance())    # versions of mujoco, pin, placo, torch, numpy + git commit
     m.setdefault("recorded_at", utc_now())
     return m
 

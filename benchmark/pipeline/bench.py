@@ -7,9 +7,11 @@ import sys
 from pathlib import Path
 
 from .executors import EXECUTORS, Executor
+from .jobs import JobStore
 from .plan import build_plan, restrict
 from .profiles import get_profile
 from .results import write_results
+from .versions import check_resume
 
 
 def make_executor(name: str = "local", workers: int | None = None, **kw) -> Executor:
@@ -24,9 +26,12 @@ def make_executor(name: str = "local", workers: int | None = None, **kw) -> Exec
 
 def run_bench(profile: str = "quick", out: str | Path | None = None, workers: int | None = None,
               executor: str | Executor = "local", collectors: tuple[str, ...] = (), progress: bool | None = None,
-              log=lambda m: print(m, file=sys.stderr), only: tuple[str, ...] = (), **profile_overrides) -> dict:
+              log=lambda m: print(m, file=sys.stderr), only: tuple[str, ...] = (), allow_version_change: bool = False,
+              **profile_overrides) -> dict:
     """Run the profile's plan (or, with ``only``, the jobs of those stages and their inputs) and
-    build the report from whatever has finished."""
+    build the report from whatever has finished. A run directory whose finished jobs were made with
+    other package versions is refused (:class:`~benchmark.pipeline.versions.VersionChangeError`)
+    unless ``allow_version_change``."""
     prof = get_profile(profile)
     if profile_overrides:
         prof = prof.replace(**profile_overrides)
@@ -44,6 +49,7 @@ def run_bench(profile: str = "quick", out: str | Path | None = None, workers: in
     if only:
         plan = restrict(plan, only)   # unknown stage -> clear error, before anything is written
     run_dir = Path(out or f"runs/{prof.name}")
+    check_resume(JobStore(run_dir), plan.jobs, allow_version_change, log)   # before anything is written
     run_dir.mkdir(parents=True, exist_ok=True)
     ex = executor if isinstance(executor, Executor) else make_executor(executor, workers)
     log(f"kinedex-bench: profile {prof.name}, {len(plan.jobs)} jobs, run dir {run_dir}, "
@@ -60,6 +66,8 @@ def run_bench(profile: str = "quick", out: str | Path | None = None, workers: in
     info = json.loads((res_dir / "run_info.json").read_text())
     for kind, st in info.get("stage_times", {}).items():
         log(f"  {kind:<10} {st['jobs']:>4} jobs {st['sum_wall_s']:>8.1f} s of job time, median {st['median_wall_s']} s")
+    if len(info.get("job_versions", [])) > 1:
+        log("WARNING: this run mixes package versions across its jobs; see the report's provenance")
     for jid, err in list(outcome.failed.items())[:5]:
         log(f"FAILED {jid}: {err.splitlines()[0]}")
     return summary

@@ -31,6 +31,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from benchmark.provenance import provenance
+
 #: bump when a stage's outputs change meaning; part of every key
 PIPELINE_VERSION = "1"
 
@@ -164,13 +166,19 @@ class JobStore:
     def result(self, job: Job) -> dict:
         return json.loads((self.out_dir(job) / "result.json").read_text())
 
-    def commit(self, job: Job, result: dict, timing: dict | None = None) -> None:
+    def provenance(self, job: Job) -> dict | None:
+        """The versions and commit a finished job ran with (None for jobs made before they were recorded)."""
+        return self.result(job).get("provenance")
+
+    def commit(self, job: Job, result: dict, timing: dict | None = None, provenance: dict | None = None) -> None:
         """Move the finished work folder into place atomically. ``timing`` (wall_s, cpu_s, started,
-        finished, host) is stored beside the result, not in it: results stay executor-independent."""
+        finished, host) and ``provenance`` (:func:`benchmark.provenance.provenance` of the process
+        that ran it) are stored beside the result, not in it: results stay executor-independent."""
         work = self.work_dir(job)
         tmp = work / "result.json.tmp"
         tmp.write_text(json.dumps({"job": job.id, "kind": job.kind, "key": job.key, "params": job.params,
-                                   "result": result, "timing": timing or {}}, indent=1, default=_json_default))
+                                   "result": result, "timing": timing or {}, "provenance": provenance},
+                                  indent=1, default=_json_default))
         os.replace(tmp, work / "result.json")
         final = self.out_dir(job)
         if final.exists():  # a concurrent duplicate finished first: keep it
@@ -205,5 +213,5 @@ def run_job(run_dir: str, job: Job, inputs: dict[str, dict], source: tuple[str, 
     timing = {"wall_s": round(time.perf_counter() - t0, 3), "cpu_s": round(time.process_time() - c0, 3),
               "started": round(started, 3), "finished": round(time.time(), 3), "host": socket.gethostname(),
               "pid": os.getpid()}
-    store.commit(job, result, timing)
+    store.commit(job, result, timing, provenance())
     return result

@@ -1,19 +1,22 @@
 """Turns finished jobs into the tidy results the reports read (``<run>/results/``):
 ``trials.csv`` (one row per trial), ``force_traces/``, ``inpainting_quality.csv``,
-``job_timings.csv`` (wall and CPU seconds per job), ``expected.json``, ``run_info.json`` (with the
-time per stage), and ``failures.json`` for jobs that did not finish."""
+``job_timings.csv`` (wall and CPU seconds per job), ``expected.json``, ``run_info.json`` (versions and
+commit, the versions each group of jobs ran with, the time per stage), and ``failures.json`` for
+jobs that did not finish."""
 
 from __future__ import annotations
 
 import json
 import os
 import shutil
-import subprocess
 from pathlib import Path
 
 import pandas as pd
 
+from benchmark.provenance import provenance
+
 from .jobs import Job, JobStore
+from .versions import job_version_sets
 
 
 def _tags(job: Job) -> list[dict]:
@@ -94,7 +97,8 @@ def write_results(run_dir: str | Path, profile, plan, outcome) -> Path:
     timings.to_csv(tmp / "job_timings.csv", index=False)
     (tmp / "expected.json").write_text(json.dumps(plan.expected, indent=1))
     (tmp / "failures.json").write_text(json.dumps({"failed": outcome.failed, "skipped": outcome.skipped}, indent=1))
-    info = {**_run_info(profile, outcome), "stage_times": stage_time_summary(timings)}
+    info = {**_run_info(profile, outcome), "stage_times": stage_time_summary(timings),
+            "job_versions": job_version_sets(store, plan.jobs)}
     (tmp / "run_info.json").write_text(json.dumps(info, indent=1, default=str))
     if res.exists():
         old = run / "results.old"
@@ -108,14 +112,9 @@ def write_results(run_dir: str | Path, profile, plan, outcome) -> Path:
 
 
 def _run_info(profile, outcome) -> dict:
-    from benchmark import __version__
-
-    try:
-        commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5,
-                                cwd=Path(__file__).parent).stdout.strip()
-    except (OSError, subprocess.SubprocessError):
-        commit = ""
-    return {"profile": profile.name, "package_version": __version__, "git_commit": commit,
+    prov = provenance()
+    return {"profile": profile.name, "package_version": prov["versions"]["kinedex-bench"],
+            "git_commit": prov["git_commit"], "git_dirty": prov["git_dirty"], "versions": prov["versions"],
             "jobs_done": len(outcome.done), "jobs_reused": outcome.reused, "jobs_failed": len(outcome.failed),
             "jobs_skipped": len(outcome.skipped), "wall_s": outcome.wall_s, "cpus": os.cpu_count(),
             "profile_settings": profile.to_dict()}

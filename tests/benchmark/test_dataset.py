@@ -101,6 +101,12 @@ def test_round_trip_arrays_and_metas(tmp_path, zarr_format):
     assert ro.episode_meta(2)["operator"] == {"gain": 0.5}
     m = ro.episode_meta(0)
     assert m["failure_reason"] is None and m["version"] and m["recorded_at"] and m["extra"] == {}
+    # every episode and the store itself say which simulator and libraries made them
+    from benchmark.provenance import TRACKED, versions
+
+    assert m["provenance"]["versions"] == versions() and set(TRACKED) <= set(m["provenance"]["versions"])
+    created = json.loads((path / MANIFEST_NAME).read_text())["created_by"]
+    assert created["versions"]["mujoco"] == versions()["mujoco"] and "git_commit" in created
     assert ro.episode_meta(1)["failure_reason"] == "object_dropped"
     assert_ep_equal(ro.get_episode(-1), eps[2])
     sub = ro.get_episode(1, keys=["qpos", "action"])

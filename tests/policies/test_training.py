@@ -57,6 +57,10 @@ def test_checkpoint_is_self_describing_and_round_trips(buffer, make_history, tmp
         assert key in ckpt
     assert ckpt["step"] == 3 and ckpt["config"]["action_dim"] == 23 and ckpt["config"]["proprio_dim"] == 18
     assert ckpt["dataset_fingerprint"] == trainer.fingerprint
+    from benchmark.provenance import versions
+
+    assert ckpt["provenance"]["versions"] == versions()          # mujoco, pin, placo, torch, numpy, ...
+    assert load_policy(result.checkpoint_path).checkpoint_info["provenance"] == ckpt["provenance"]
     assert not list(tmp_path.glob(".*tmp*"))  # atomic write left no temporary file
     hist = make_history(arrays, t=5)
     policy = load_policy(result.checkpoint_path)
