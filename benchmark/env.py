@@ -58,6 +58,8 @@ class KinedexEnv(gym.Env):
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
+        if seed is None:   # gymnasium's contract: an unseeded reset continues the last seeded generator
+            seed = int(self.np_random.integers(2**63 - 1))
         self.world.reset(seed)
         self.steps = 0
         return self.world.observe(), {"status": "running", "time": self.world.time}
@@ -92,12 +94,21 @@ def make(task: str, hand: str = "xhand", seed: int | None = None, **cfg) -> Kine
 
 
 def register_gym_ids() -> list[str]:
-    """Register ``kinedex/<task>-<hand>-v0`` for every task and hand it supports."""
+    """Register ``kinedex/<task>-<hand>-v0`` for every task and hand it supports, with the task's
+    ``max_duration_s`` as ``max_episode_steps`` (at the policy rate). Called when this module loads,
+    and by ``import benchmark`` as soon as gymnasium is imported; call it again after registering
+    a task or hand at run time."""
     ids = []
     for name in TASKS.names():
-        for hand in TASKS.get(name).hands:
+        task = TASKS.get(name)
+        steps = int(round(task.Params().max_duration_s * POLICY_HZ))
+        for hand in task.hands:
             gid = f"kinedex/{name}-{hand}-v0"
             if gid not in gym.registry:
-                gym.register(gid, entry_point="benchmark.env:KinedexEnv", kwargs={"task": name, "hand": hand})
+                gym.register(gid, entry_point="benchmark.env:KinedexEnv", kwargs={"task": name, "hand": hand},
+                             max_episode_steps=steps)
             ids.append(gid)
     return ids
+
+
+register_gym_ids()
