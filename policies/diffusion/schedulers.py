@@ -6,7 +6,11 @@ needs - ``add_noise`` (forward process, training) and a deterministic DDIM step 
 churn) to a benchmark that must install offline next to a pinned torch. The maths matches
 ``diffusers``' ``DDPMScheduler``/``DDIMScheduler`` with ``beta_schedule="squaredcos_cap_v2"``,
 ``prediction_type="epsilon"`` or ``"sample"``, ``clip_sample=True``, ``set_alpha_to_one=True``, ``steps_offset=0``,
-``timestep_spacing="leading"`` and ``eta=0``.
+``timestep_spacing="leading"`` and ``eta=0``; ``tests/policies/test_schedulers_reference.py`` checks it
+against diffusers 0.43 (a test-only dependency) to float tolerance: betas, ``add_noise`` and whole
+DDIM trajectories for both prediction types, with and without clipping. Ours stays because it is
+the same maths, needs nothing at run time, and a step at batch 1 takes ~30 us against diffusers'
+~146 us (one thread, median of 5 x 2000): noise next to a ~3 ms denoiser call either way.
 """
 
 from __future__ import annotations
