@@ -35,13 +35,14 @@ class _Trial:
     """One episode's state: observation history, ensembler or open chunk, and the records."""
 
     def __init__(self, env, seed: int, obs_horizon: int, ensembler: TemporalEnsembler | None,
-                 n_action_steps: int, n_force_dims: int):
+                 n_action_steps: int, n_force_dims: int, record: Sequence[str] = ()):
         self.env, self.seed, self.ensembler = env, int(seed), ensembler
         self.n_action_steps, self.n_force_dims = n_action_steps, n_force_dims
         if ensembler is not None:
             ensembler.reset()
         obs, _info = env.reset(seed=self.seed)
         self.history = deque([obs] * obs_horizon, maxlen=obs_horizon)  # padded with the first frame
+        self.recorded = {k: [np.asarray(obs[k]).copy()] for k in record if k in obs}
         self.actions: list[np.ndarray] = []
         self.sensed: list[np.ndarray] = []
         self.status, self.chunk, self.terminated, self.truncated, self.done = "running", None, False, False, False
@@ -60,6 +61,8 @@ class _Trial:
             action = np.asarray(self.chunk[t % self.n_action_steps], dtype=np.float32)
         obs, _reward, self.terminated, self.truncated, info = self.env.step(action)
         self.history.append(obs)
+        for k, frames in self.recorded.items():
+            frames.append(np.asarray(obs[k]).copy())
         self.actions.append(np.asarray(action, dtype=np.float32))
         zero = np.zeros(self.n_force_dims)
         self.sensed.append(_sensed(info.get("fingertip_force", obs.get("fingertip_force", zero))))
@@ -88,6 +91,7 @@ class _Trial:
             "seed": self.seed,
             "variant": variant.name,
             "force_control": bool(variant.force_control),
+            "recorded": {k: np.stack(v) for k, v in self.recorded.items()},
         }
 
 
@@ -110,6 +114,7 @@ def run_policy_episode(
     obs_horizon: int | None = None,
     n_action_steps: int | None = None,
     n_force_dims: int = 5,
+    record: Sequence[str] = (),
 ) -> dict:
     """Roll ``policy`` out for at most ``max_steps`` steps.
 
@@ -120,13 +125,14 @@ def run_policy_episode(
     Returns ``success`` (bool), ``failure_reason`` (None on success; else the env's status, or
     ``"terminated"``/``"truncated"``/``"timeout"`` when it gave none), ``steps``, ``duration_s``,
     ``predicted_force`` (T, 5), ``sensed_force`` (T, 5), ``actions`` (T, A), ``seed``, ``variant``,
-    ``force_control``.
+    ``force_control``, and ``recorded``: for each observation key in ``record`` (e.g. ``front_rgb``,
+    ``tactile``) its frames from the reset on, (T + 1, ...).
     """
     variant = get_variant(variant)
     obs_horizon, n_action_steps = _horizons(policy, obs_horizon, n_action_steps)
     if hasattr(policy, "reset"):
         policy.reset(seed=seed)
-    trial = _Trial(env, seed, obs_horizon, ensembler, n_action_steps, n_force_dims)
+    trial = _Trial(env, seed, obs_horizon, ensembler, n_action_steps, n_force_dims, record)
     for t in range(max_steps):
         trial.step(t, policy.predict(list(trial.history)) if trial.needs_chunk(t) else None)
         if trial.done:
@@ -144,6 +150,7 @@ def run_policy_episodes(
     obs_horizon: int | None = None,
     n_action_steps: int | None = None,
     n_force_dims: int = 5,
+    record: Sequence[str] = (),
 ) -> list[dict]:
     """``len(seeds)`` trials, trial i in ``envs[i]``, stepped in lockstep; results as
     :func:`run_policy_episode`'s, in seed order. The policy needs ``reset_batch(seeds)`` and
@@ -152,13 +159,13 @@ def run_policy_episodes(
     variant = get_variant(variant)
     if not (hasattr(policy, "predict_batch") and hasattr(policy, "reset_batch")):
         return [run_policy_episode(envs[0], policy, variant, s, max_steps, make_ensembler and make_ensembler(),
-                                   obs_horizon, n_action_steps, n_force_dims) for s in seeds]
+                                   obs_horizon, n_action_steps, n_force_dims, record) for s in seeds]
     if len(envs) < len(seeds):
         raise ValueError(f"{len(seeds)} trials need as many environments, got {len(envs)}")
     obs_horizon, n_action_steps = _horizons(policy, obs_horizon, n_action_steps)
     policy.reset_batch([int(s) for s in seeds])
-    trials = [_Trial(env, s, obs_horizon, make_ensembler and make_ensembler(), n_action_steps, n_force_dims)
-              for env, s in zip(envs, seeds)]
+    trials = [_Trial(env, s, obs_horizon, make_ensembler and make_ensembler(), n_action_steps, n_force_dims,
+                     record) for env, s in zip(envs, seeds)]
     for t in range(max_steps):
         live = [i for i, tr in enumerate(trials) if not tr.done]
         if not live:

@@ -31,7 +31,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from benchmark.clips import TAXEL_FULL_SCALE_N
 from benchmark.provenance import package_version
+from reports import clips as C
 from reports import figures as F
 from reports import paper
 from reports import tables as T
@@ -93,6 +95,8 @@ class Section:
     figures: list[tuple[str, str]] = field(default_factory=list)  # (figure name, caption)
     bullets: list[str] = field(default_factory=list)
     raw_md: str = ""
+    md: str = ""          # section-specific markdown and html (e.g. the rollout clips)
+    html: str = ""
 
 
 # --------------------------------------------------------------------------------------------
@@ -233,6 +237,11 @@ def build_report(
         problems.append(str(exc))
         run_info = {}
     traces = _load_traces(layout.force_traces_dir, problems)
+    try:
+        clips = C.read_clips(layout.results_dir / "clips.csv")
+    except ValueError as exc:
+        problems.append(str(exc))
+        clips = C.read_clips(Path("/nonexistent"))
     quality = None
     if layout.inpainting_csv.is_file():
         try:
@@ -244,6 +253,8 @@ def build_report(
     (out / "tables").mkdir(parents=True, exist_ok=True)
     (out / "figures").mkdir(parents=True, exist_ok=True)
     written: dict[str, Path] = {}
+    C.copy_clips(clips, layout.results_dir, out)
+    clips_html, n_embedded = C.to_html(clips, layout.results_dir)
 
     def mark(rel: str) -> Path:
         p = out / rel
@@ -365,6 +376,13 @@ def build_report(
             [("force_tracking", "Thumb force over time, predicted vs sensed.")],
         ),
         Section(
+            "Rollouts",
+            ["One success and one failure per collection and policy cell (the lowest seed of each): the "
+             "front view with the five fingertip pads' normal taxel forces beside it (thumb at the top; "
+             f"black 0 N to yellow at {TAXEL_FULL_SCALE_N} N per taxel), the outcome as caption."],
+            md=C.to_markdown(clips), html=clips_html,
+        ),
+        Section(
             "Occlusion inpainting",
             ["Image quality of the hand-occlusion inpainting against the unoccluded render."],
             ["inpainting_quality", "inpainting_quality_per_task"],
@@ -421,6 +439,7 @@ def build_report(
         "missing": missing,
         "problems": problems,
         "version_warning": mix,
+        "clips": {"recorded": int(len(clips)), "embedded": int(n_embedded)},
         "run_info": _jsonable(run_info),
         "paper": paper.as_dict(),
         "build_seconds": round(elapsed, 3),
@@ -458,6 +477,8 @@ def _render_markdown(
                 lines += [f"![{caption}](figures/{name}.png)", "", f"*Figure: {caption}*", ""]
             else:
                 lines += [f"*Figure '{name}': nothing to draw (no trials recorded).*", ""]
+        if s.md:
+            lines += [s.md, ""]
         if s.raw_md:
             lines += [s.raw_md, ""]
     return "\n".join(lines)
@@ -476,7 +497,7 @@ figure{margin:1em 0}figure img{max-width:100%;border:1px solid #eee}
 figcaption{font-size:.88em;color:#444}.scroll{overflow-x:auto}
 code{background:#f5f5f5;padding:0 .2em}
 .header{color:#444;margin:.2em 0}.warning{background:#fff3cd;border:1px solid #e0c060;padding:.4em .6em}
-"""
+""" + C.CSS
 
 
 def _schema_html() -> str:
@@ -525,6 +546,8 @@ def _render_html(
                 f'<figure><img alt="{html.escape(caption)}" src="data:image/png;base64,{data}">'
                 f"<figcaption>{html.escape(caption)}</figcaption></figure>"
             )
+        if s.html:
+            out.append(s.html)
         if s.raw_md:
             out.append(_schema_html())
     out.append("</body></html>")

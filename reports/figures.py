@@ -242,8 +242,11 @@ def force_tracking_figure(
     tasks: Sequence[str] = FORCE_TASKS,
     variants: Sequence[str] = FORCE_VARIANTS,
     finger: int = 0,
+    contact_threshold: float = 0.5,
 ) -> Path | None:
-    """Predicted vs sensed thumb force over time, with (``full``) and without force control.
+    """Predicted vs sensed thumb force over time, with (``full``) and without force control; each
+    panel gives Pearson r over the steps where the prediction asks for contact (> 0.5 N) and, beside
+    ours, what the paper's Figure 4 shows for that variant.
 
     Uses the lowest-seed trace of each task × variant; falls back to whichever tasks/variants
     have traces when the preferred ones have none.
@@ -280,12 +283,24 @@ def force_tracking_figure(
                 tr = min(cand, key=lambda c: c.seed)
                 ax.plot(tr.t, tr.sensed[:, finger], color=PALETTE[0], lw=1.6, label="sensed")
                 ax.plot(tr.t, tr.predicted[:, finger], color=PALETTE[1], lw=1.4, ls="--", label="predicted")
-                ax.set_title(f"{task} — {label} (seed {tr.seed})")
+                contact = tr.predicted[:, finger] > contact_threshold
+                r = _pearson(tr.predicted[contact, finger], tr.sensed[contact, finger])
+                ax.set_title(f"{task} — {label} (seed {tr.seed}; r = {r:.2f} over {int(contact.sum())} "
+                             "contact steps)" if np.isfinite(r) else f"{task} — {label} (seed {tr.seed}; r undefined)")
+                if v in paper.FORCE_TRACKING_FINDING:
+                    ax.text(0.01, 0.97, paper.FORCE_TRACKING_FINDING[v], transform=ax.transAxes, va="top",
+                            fontsize=8, color="#555")
                 ax.set_xlabel("time (s)")
                 ax.set_ylabel(f"{finger_name} force (N)")
                 if i == 0 and j == 0:
                     ax.legend(loc="best")
         return _save(fig, path)
+
+
+def _pearson(x: np.ndarray, y: np.ndarray) -> float:
+    if len(x) < 3 or np.std(x) < 1e-12 or np.std(y) < 1e-12:
+        return float("nan")
+    return float(np.corrcoef(x, y)[0, 1])
 
 
 # --------------------------------------------------------------------------------------------

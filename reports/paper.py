@@ -65,6 +65,12 @@ COLLECTION_TIME_RATIO: dict[str, PaperRatio] = {
     ),
 }
 
+#: the paper's force-tracking figure (its Figure 4), in words: it gives curves, not numbers
+FORCE_TRACKING_FINDING: dict[str, str] = {
+    "full": "paper (Fig. 4): the sensed thumb force follows the predicted one",
+    "no_force_control": "paper (Fig. 4): the sensed thumb force stays flat while the predicted one rises",
+}
+
 # --------------------------------------------------------------------------------------------
 # Policy inference, XHand: successes out of 20 evaluation trials, policies trained on
 # kinesthetic demonstrations.

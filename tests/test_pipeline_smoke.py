@@ -70,3 +70,8 @@ def test_smoke_bench_survives_a_kill_and_reports_what_it_ran(tmp_path):
     for name in ("mujoco", "pin", "placo", "torch", "numpy"):
         assert f"{name} {versions()[name]}" in head, head
     assert "WARNING" not in (report / "report.md").read_text()
+    # rollouts you can watch: clips embedded in the self-contained html, which stays small
+    html = (report / "report.html").read_text()
+    clips = json.loads((report / "summary.json").read_text())["clips"]
+    assert clips["embedded"] >= 1 and html.count('src="data:video/mp4;base64,') == clips["embedded"]
+    assert (report / "report.html").stat().st_size < 20_000_000

@@ -1,8 +1,8 @@
 """Turns finished jobs into the tidy results the reports read (``<run>/results/``):
-``trials.csv`` (one row per trial), ``force_traces/``, ``inpainting_quality.csv``,
-``job_timings.csv`` (wall and CPU seconds per job), ``expected.json``, ``run_info.json`` (versions and
-commit, the versions each group of jobs ran with, the time per stage), and ``failures.json`` for
-jobs that did not finish."""
+``trials.csv`` (one row per trial), ``force_traces/``, ``inpainting_quality.csv``, ``clips.csv``
+with ``clips/`` (a success and a failure clip per cell), ``job_timings.csv`` (wall and CPU seconds
+per job), ``expected.json``, ``run_info.json`` (versions and commit, the versions each group of
+jobs ran with, the time per stage), and ``failures.json`` for jobs that did not finish."""
 
 from __future__ import annotations
 
@@ -54,6 +54,42 @@ def gather(run_dir: str | Path, jobs: list[Job], done: dict[str, dict]) -> pd.Da
     return pd.DataFrame(rows, columns=cols).drop_duplicates("trial_id")
 
 
+CLIP_COLUMNS = ["study", "task", "hand", "collector", "variant", "seed", "success", "failure_reason", "file"]
+
+
+def gather_clips(store: JobStore, jobs: list[Job], done: dict[str, dict], dest: Path) -> pd.DataFrame:
+    """One success clip and one failure clip (the lowest seed of each) per collection and policy
+    cell, copied to ``dest`` (``results/clips/``); the table lists them with their cell."""
+    best: dict[tuple, tuple[dict, Path]] = {}
+    for j in jobs:
+        r = done.get(j.id)
+        if not r or not r.get("clips"):
+            continue
+        if j.kind == "collect":
+            cells = [(t["study"], j.params["task"], j.params["hand"], j.params["collector"], "")
+                     for t in _tags(j) if t.get("study") == "collection"]
+        elif j.kind == "eval":
+            cells = [(j.tags["study"], r["task"], r["hand"], r["collector"], r["variant"])]
+        else:
+            continue
+        for clip in r["clips"]:
+            for cell in cells:
+                key = (*cell, clip["success"])
+                if key not in best or clip["seed"] < best[key][0]["seed"]:
+                    best[key] = (clip, store.out_dir(j) / clip["file"])
+    rows = []
+    dest.mkdir(parents=True, exist_ok=True)
+    for (study, task, hand, collector, variant, success), (clip, src) in sorted(best.items(), key=str):
+        if not src.is_file():
+            continue
+        name = f"{study}__{task}__{hand}__{collector}__{variant or '-'}__{'success' if success else 'failure'}.mp4"
+        shutil.copy(src, dest / name)
+        rows.append({"study": study, "task": task, "hand": hand, "collector": collector, "variant": variant,
+                     "seed": clip["seed"], "success": success, "failure_reason": clip["failure_reason"],
+                     "file": f"clips/{name}"})
+    return pd.DataFrame(rows, columns=CLIP_COLUMNS)
+
+
 def job_timings(store: JobStore, jobs: list[Job], done: dict) -> pd.DataFrame:
     """One row per finished job: where its time went (``wall_s``, ``cpu_s``) and when it ran."""
     rows = []
@@ -93,6 +129,7 @@ def write_results(run_dir: str | Path, profile, plan, outcome) -> Path:
                 shutil.copy(npz, tmp / "force_traces" / f"{r['task']}__{r['variant']}__{npz.stem}.npz")
     if quality:
         pd.DataFrame(quality).to_csv(tmp / "inpainting_quality.csv", index=False)
+    gather_clips(store, plan.jobs, outcome.done, tmp / "clips").to_csv(tmp / "clips.csv", index=False)
     timings = job_timings(store, plan.jobs, outcome.done)
     timings.to_csv(tmp / "job_timings.csv", index=False)
     (tmp / "expected.json").write_text(json.dumps(plan.expected, indent=1))

@@ -16,6 +16,28 @@ from .jobs import stage
 STORE = "episodes.zarr"
 
 
+def _clips(work: Path, episodes) -> list[dict]:
+    """Write the clips of the first success and the first failure among ``episodes`` (an iterable of
+    ``(seed, success, failure_reason, load)`` where ``load()`` gives ``(front, tactile)``) into
+    ``work/clips/``; the report shows them beside the cell's numbers."""
+    from benchmark.clips import write_clip
+
+    out, seen = [], set()
+    for seed, success, reason, load in episodes:
+        if bool(success) in seen:
+            continue
+        seen.add(bool(success))
+        front, tactile = load()
+        if front is None:
+            continue
+        rel = f"clips/{int(seed)}.mp4"
+        write_clip(work / rel, front, tactile)
+        out.append({"seed": int(seed), "success": bool(success), "failure_reason": reason or "", "file": rel})
+        if len(seen) == 2:
+            break
+    return out
+
+
 def _only(inputs: dict) -> dict:
     if len(inputs) != 1:
         raise ValueError(f"expected exactly one input, got {len(inputs)}")
@@ -39,7 +61,14 @@ def collect(params: dict, inputs: dict, work: Path) -> dict:
     attempts = [{"seed": int(m["seed"]), "success": bool(m["success"]), "failure_reason": m.get("failure_reason") or "",
                  "duration_s": float(m["duration_s"])} for m in store.metas()]
     env.close()
-    return {"store": STORE, "attempts": attempts}
+    keys = [k for k in ("front_rgb", "tactile") if k in store.keys]
+
+    def load(i):
+        d = store.get_episode(i, keys=keys).data
+        return d.get("front_rgb"), d.get("tactile")
+    clips = _clips(work, ((a["seed"], a["success"], a["failure_reason"], lambda i=i: load(i))
+                          for i, a in enumerate(attempts)))
+    return {"store": STORE, "attempts": attempts, "clips": clips}
 
 
 @stage("preprocess")
@@ -179,7 +208,8 @@ def evaluate(params: dict, inputs: dict, work: Path) -> dict:
                    force_control=variant.force_control) for _ in seeds]
     max_s = params.get("max_s") or envs[0].task.params.max_duration_s
     runs = run_policy_episodes(envs, policy, variant, seeds, max_steps=int(round(max_s * 10)),
-                               make_ensembler=lambda: TemporalEnsembler.from_adaptation_rate(-0.01))
+                               make_ensembler=lambda: TemporalEnsembler.from_adaptation_rate(-0.01),
+                               record=("front_rgb", "tactile"))
     (work / "traces").mkdir(exist_ok=True)
     trials = []
     for seed, r in zip(seeds, runs):
@@ -189,5 +219,8 @@ def evaluate(params: dict, inputs: dict, work: Path) -> dict:
                        "duration_s": r["steps"] / 10.0})
     for env in envs:
         env.close()
+    clips = _clips(work, ((s, r["success"], r["failure_reason"],
+                           lambda r=r: (r["recorded"].get("front_rgb"), r["recorded"].get("tactile")))
+                          for s, r in zip(seeds, runs)))
     return {"trials": trials, "task": meta["task"], "hand": meta["hand"], "collector": meta["collector"],
-            "variant": variant.name, "pid": os.getpid()}
+            "variant": variant.name, "pid": os.getpid(), "clips": clips}

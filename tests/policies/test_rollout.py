@@ -71,6 +71,12 @@ def test_success_forces_and_history():
     assert np.allclose(out["predicted_force"][:, 0], [0, 1, 2, 3, 4])  # ramp chunks agree on step t
     assert out["force_control"] is True and out["variant"] == "full" and out["duration_s"] >= 0
     assert policy.seeds == [3] and set(policy.history_lengths) == {2} and policy.calls == 5
+    assert out["recorded"] == {}
+    rec = run_policy_episode(FakeHandEnv(success_at=5), RampPolicy(), "full", seed=3, max_steps=20,
+                             record=("front_rgb", "tactile", "no_such_key"))
+    assert set(rec["recorded"]) == {"front_rgb", "tactile"}            # keys the env does not give are skipped
+    assert rec["recorded"]["front_rgb"].shape == (6, 24, 32, 3)        # the reset frame and one per step
+    assert rec["recorded"]["front_rgb"][:, 0, 0, 0].tolist() == [0, 1, 2, 3, 4, 5]
 
 
 def test_chunk_execution_without_ensembler_and_failures():
