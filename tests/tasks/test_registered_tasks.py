@@ -1,5 +1,6 @@
 """Every registered task, automatically: reset + 50 steps without NaN on 3 seeds and every hand it
-supports, a perceivable scene and a skill with phases. Adding a task needs no new test code."""
+supports (doing nothing never succeeds), a perceivable scene and a skill with phases. Adding a task
+needs no new test code."""
 
 import numpy as np
 import pytest
@@ -23,6 +24,7 @@ def test_task_resets_and_steps_without_nan(task, hand):
             obs, _, terminated, truncated, info = env.step(hold)
             assert np.all(np.isfinite(env.world.data.qpos)) and np.all(np.isfinite(obs["tactile"]))
             assert info["status"] != "sim_error"
+            assert info["status"] != "success", "holding the open hand still must never complete a task"
             if terminated or truncated:
                 break
         scene = env.task.perceive(env.world.model, env.world.data)
