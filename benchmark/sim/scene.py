@@ -14,8 +14,10 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from .contact import FORCE, FOUND, NORMAL, POS, REDUCE_MAXFORCE, TANGENT, add_contact_sensor
 from .geometry import look_at_xyaxes, xyaxes_quat
 from .robots import FINGERS, HandSpec, panda, urdf_path
+from .tactile import SLOTS
 
 ROBOT_CONTYPE, ROBOT_CONAFF = 2, 1
 OBJ_CONTYPE, OBJ_CONAFF = 1, 3
@@ -147,9 +149,8 @@ def _robot(spec: mujoco.MjSpec, hand: HandSpec) -> None:
         pad.priority = 1
         pad.solref = [0.004, 1.0]     # stiff silicone skin: ~1 mm indentation at grasp forces
         body.add_site(name=f"pad_{finger}", pos=list(np.asarray(off) + hx * normal), quat=quat, size=[0.002, 0, 0])
-        s = spec.add_sensor(name=f"contact_{finger}", type=mujoco.mjtSensor.mjSENS_CONTACT,
-                            objtype=mujoco.mjtObj.mjOBJ_GEOM, objname=f"pad_{finger}")
-        s.intprm = np.array([115, 2, 8] + [0] * (len(s.intprm) - 3), dtype=np.int32)
+        add_contact_sensor(spec, f"contact_{finger}", f"pad_{finger}", obj_kind="geom", num=SLOTS,
+                           reduce=REDUCE_MAXFORCE, data=FOUND | FORCE | POS | NORMAL | TANGENT)
 
 
 def compile_spec(spec: mujoco.MjSpec) -> mujoco.MjModel:

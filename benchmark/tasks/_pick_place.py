@@ -13,15 +13,11 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from benchmark.sim.contact import ContactReader
 from benchmark.sim.robots import HandSpec
 
 from .base import Percept, Phase, SceneState, Skill
 from .common import top_grasp
-
-OBJ = mujoco.mjtObj
-# contact sensor ``intprm``: (dataspec bits, reduce, num); dataspec bits: found 1, force 2
-FOUND, FORCE = 1, 2
-REDUCE_MINDIST, REDUCE_MAXFORCE, REDUCE_NETFORCE = 1, 2, 3
 
 
 def cylinder_sdf(axis_xy, radius: float):
@@ -42,53 +38,6 @@ def ellipsoid_sdf(centre, semi_axes, rot=None):
         k1 = np.linalg.norm(q / s, axis=-1)
         return k0 * (k0 - 1.0) / np.maximum(k1, 1e-9)
     return f
-
-
-def add_pair_sensor(spec: mujoco.MjSpec, name: str, subtree1: str, subtree2: str | None = None,
-                    num: int = 1, reduce: int = REDUCE_MAXFORCE, data: int = FOUND | FORCE):
-    """Native contact sensor on the contacts between the subtree of body ``subtree1`` and the
-    subtree of ``subtree2`` (anything when None): ``num`` slots, strongest contacts first."""
-    s = spec.add_sensor(name=name, type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=OBJ.mjOBJ_XBODY,
-                        objname=subtree1)
-    if subtree2 is not None:
-        s.reftype = OBJ.mjOBJ_XBODY
-        s.refname = subtree2
-    s.intprm = np.array([data, reduce, num] + [0] * (len(s.intprm) - 3), dtype=np.int32)
-    return s
-
-
-class ContactReader:
-    """Reads a ``found + force`` contact sensor: number of matching contacts, the normal force of
-    each reported slot, their sum and maximum (N). A slice of ``data.sensordata``: cheap enough
-    for every control tick."""
-
-    def __init__(self, model: mujoco.MjModel, name: str):
-        sid = model.sensor(name).id
-        adr, dim = int(model.sensor_adr[sid]), int(model.sensor_dim[sid])
-        self.num = int(model.sensor_intprm[sid, 2])
-        self.width = dim // self.num
-        self.sl = slice(adr, adr + dim)
-        self.has_force = self.width >= 4
-
-    def _raw(self, data: mujoco.MjData) -> np.ndarray:
-        return data.sensordata[self.sl].reshape(self.num, self.width)
-
-    def count(self, data: mujoco.MjData) -> int:
-        return int(data.sensordata[self.sl.start])
-
-    def normals(self, data: mujoco.MjData) -> np.ndarray:
-        raw = self._raw(data)
-        return np.where(raw[:, 0] > 0, raw[:, 1], 0.0)
-
-    def total(self, data: mujoco.MjData) -> float:
-        """Sum of the normal forces of the reported contacts (N)."""
-        raw = self._raw(data)
-        return float(raw[:, 1].sum()) if raw[0, 0] > 0 else 0.0
-
-    def max(self, data: mujoco.MjData) -> float:
-        """Largest normal force over the matching contacts (N); slot 0 holds it under maxforce."""
-        raw = self._raw(data)
-        return float(raw[0, 1]) if raw[0, 0] > 0 else 0.0
 
 
 def hand_open_fraction(model: mujoco.MjModel, data: mujoco.MjData, hand: HandSpec, qadr: np.ndarray) -> float:

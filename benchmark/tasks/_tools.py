@@ -17,10 +17,6 @@ from benchmark.sim.geometry import axis_angle_mat, mat_to_quat
 from .base import Pose
 from .common import GEOM, add_geom
 
-OBJ = mujoco.mjtObj
-# contact sensor ``intprm``: (dataspec bits, reduce, num); dataspec bits: found 1, force 2
-FOUND, FORCE = 1, 2
-REDUCE_MINDIST, REDUCE_MAXFORCE, REDUCE_NETFORCE = 1, 2, 3
 #: dry friction that holds below its threshold and slides above it (STACK_NOTES.md, "Dry friction
 #: on a slide"): a stiff friction constraint; the joint also needs some armature
 FRICTION_SOLREF = (0.004, 1.0)
@@ -75,43 +71,6 @@ def dry_friction(joint, force: float, armature: float) -> None:
     joint.armature = armature
     joint.solref_friction = list(FRICTION_SOLREF)
     joint.solimp_friction = list(FRICTION_SOLIMP)
-
-
-def add_pair_sensor(spec: mujoco.MjSpec, name: str, body1: str, subtree2: str | None = None,
-                    num: int = 1, reduce: int = REDUCE_MAXFORCE, data: int = FOUND | FORCE, subtree1: bool = False):
-    """Native contact sensor on the contacts between body ``body1`` (its subtree when
-    ``subtree1``) and the subtree of ``subtree2`` (anything when None): ``num`` slots."""
-    s = spec.add_sensor(name=name, type=mujoco.mjtSensor.mjSENS_CONTACT,
-                        objtype=OBJ.mjOBJ_XBODY if subtree1 else OBJ.mjOBJ_BODY, objname=body1)
-    if subtree2 is not None:
-        s.reftype = OBJ.mjOBJ_XBODY
-        s.refname = subtree2
-    s.intprm = np.array([data, reduce, num] + [0] * (len(s.intprm) - 3), dtype=np.int32)
-    return s
-
-
-class ContactReader:
-    """Reads a ``found + force`` contact sensor: the normal forces of the reported slots, their sum
-    (N). A slice of ``data.sensordata``: cheap enough for every control tick."""
-
-    def __init__(self, model: mujoco.MjModel, name: str):
-        sid = model.sensor(name).id
-        adr, dim = int(model.sensor_adr[sid]), int(model.sensor_dim[sid])
-        self.num = int(model.sensor_intprm[sid, 2])
-        self.width = dim // self.num
-        self.sl = slice(adr, adr + dim)
-
-    def count(self, data: mujoco.MjData) -> int:
-        return int(data.sensordata[self.sl.start])
-
-    def normals(self, data: mujoco.MjData) -> np.ndarray:
-        raw = data.sensordata[self.sl].reshape(self.num, self.width)
-        return np.where(raw[:, 0] > 0, np.abs(raw[:, 1]), 0.0)
-
-    def total(self, data: mujoco.MjData) -> float:
-        """Sum of the normal forces of the reported contacts (N)."""
-        raw = data.sensordata[self.sl].reshape(self.num, self.width)
-        return float(np.abs(raw[:, 1]).sum()) if raw[0, 0] > 0 else 0.0
 
 
 def tcp_pose(model: mujoco.MjModel, data: mujoco.MjData) -> Pose:

@@ -23,13 +23,12 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from benchmark.sim.contact import REDUCE_MAXFORCE, add_contact_sensor
 from benchmark.sim.scene import TABLE_TOP
 
 from ._pick_place import (
-    REDUCE_MAXFORCE,
     PickPlacePlan,
     PlaceStatus,
-    add_pair_sensor,
     cylinder_sdf,
     pick_place_skill,
     sample_pick_place,
@@ -147,7 +146,7 @@ class BottlePicking(Task):
         add_geom(s, "bottle_slosh", GEOM.mjGEOM_SPHERE, (0.006,), (0.2, 0.4, 0.95, 0.8), mass=0.0, pos=(0, 0, -L),
                  collide=False)
         add_marker(spec, "bottle_zone", (0.5, 0.1), p.zone_radius)
-        add_pair_sensor(spec, "bottle_hand", "bottle", hand.palm_body, num=1, reduce=REDUCE_MAXFORCE)
+        add_contact_sensor(spec, "bottle_hand", "bottle", hand.palm_body, num=1, reduce=REDUCE_MAXFORCE)
 
     def bind(self, model):
         p = self.params

@@ -71,31 +71,3 @@ def yaw_of(mat: np.ndarray) -> float:
 def tilt_deg(mat: np.ndarray) -> float:
     """Angle between the body's z axis and world z, degrees."""
     return float(np.degrees(np.arccos(np.clip(mat[2, 2], -1.0, 1.0))))
-
-
-def add_contact_sensor(spec: mujoco.MjSpec, name: str, body: str, reduce: int = 3):
-    """Net contact force on ``body`` (subtree of 1 body) from everything, reduce=netforce."""
-    s = spec.add_sensor(name=name, type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=mujoco.mjtObj.mjOBJ_BODY,
-                        objname=body)
-    s.intprm = np.array([3, reduce, 1] + [0] * (len(s.intprm) - 3), dtype=np.int32)   # found + force
-    return s
-
-
-def geom_contact_forces(model: mujoco.MjModel, data: mujoco.MjData, geom_ids: np.ndarray,
-                        others: np.ndarray | None = None) -> np.ndarray:
-    """Normal contact force (N) on each geom in ``geom_ids`` from contacts with ``others`` (any
-    geom when None), summed per geom. Loops over the active contacts only: call it at the
-    control rate, not every physics step."""
-    out = np.zeros(len(geom_ids))
-    if data.ncon == 0:
-        return out
-    idx = {int(g): i for i, g in enumerate(geom_ids)}
-    f6 = np.zeros(6)
-    for c in range(data.ncon):
-        con = data.contact[c]
-        g1, g2 = int(con.geom1), int(con.geom2)
-        for g, o in ((g1, g2), (g2, g1)):
-            if g in idx and (others is None or o in others):
-                mujoco.mj_contactForce(model, data, c, f6)
-                out[idx[g]] += abs(f6[0])
-    return out

@@ -22,14 +22,12 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from benchmark.sim.contact import REDUCE_MAXFORCE, ContactReader, add_contact_sensor
 from benchmark.sim.scene import OBJ_CONTYPE, ROBOT_CONTYPE, TABLE_TOP
 
 from ._pick_place import (
-    REDUCE_MAXFORCE,
-    ContactReader,
     PickPlacePlan,
     PlaceStatus,
-    add_pair_sensor,
     cone_sdf,
     pick_place_skill,
     sample_pick_place,
@@ -114,7 +112,7 @@ class CupPicking(Task):
             # the panels touch the hand, the table and other objects, not each other
             g.contype, g.conaffinity = OBJ_CONTYPE, ROBOT_CONTYPE
         add_marker(spec, "cup_zone", (0.5, 0.1), p.zone_radius)
-        add_pair_sensor(spec, "cup_hand", "cup", hand.palm_body, num=12, reduce=REDUCE_MAXFORCE)
+        add_contact_sensor(spec, "cup_hand", "cup", hand.palm_body, num=12, reduce=REDUCE_MAXFORCE)
 
     def bind(self, model):
         p = self.params

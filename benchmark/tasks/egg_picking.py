@@ -21,14 +21,12 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from benchmark.sim.contact import REDUCE_MAXFORCE, ContactReader, add_contact_sensor
 from benchmark.sim.scene import TABLE_TOP
 
 from ._pick_place import (
-    REDUCE_MAXFORCE,
-    ContactReader,
     PickPlacePlan,
     PlaceStatus,
-    add_pair_sensor,
     ellipsoid_sdf,
     pick_place_skill,
     sample_pick_place,
@@ -135,8 +133,8 @@ class EggPicking(Task):
         add_geom(egg, "egg", GEOM.mjGEOM_ELLIPSOID, p.semi_axes, SHELL_RGBA, mass=p.mass,
                  friction=(p.friction, 0.005, 0.0001))
         # the strongest contacts on the egg, from anything (for the crack check), and the hand's
-        add_pair_sensor(spec, "egg_any", "egg", None, num=4, reduce=REDUCE_MAXFORCE)
-        add_pair_sensor(spec, "egg_hand", "egg", hand.palm_body, num=1, reduce=REDUCE_MAXFORCE)
+        add_contact_sensor(spec, "egg_any", "egg", None, num=4, reduce=REDUCE_MAXFORCE)
+        add_contact_sensor(spec, "egg_hand", "egg", hand.palm_body, num=1, reduce=REDUCE_MAXFORCE)
 
     def bind(self, model):
         p = self.params

@@ -27,9 +27,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import mujoco
 import numpy as np
 
+from benchmark.sim.contact import REDUCE_NETFORCE, ContactReader, add_contact_sensor
 from benchmark.sim.geometry import axis_angle_mat, mat_to_quat
 from benchmark.sim.scene import TABLE_TOP
 
@@ -108,17 +108,15 @@ class NutTightening(Task):
         self.joints = add_screw(spec, nut, "nut", -p.pitch, p.run_torque, hinge_sign=-1.0,
                                 hinge_range=(-2 * np.pi * (self.bolt_top / p.pitch + 2), 0.0),
                                 slide_range=(-0.004, self.bolt_top + 2 * p.pitch))
-        s = spec.add_sensor(name="washer_clamp", type=mujoco.mjtSensor.mjSENS_CONTACT,
-                            objtype=mujoco.mjtObj.mjOBJ_GEOM, objname="washer",
-                            reftype=mujoco.mjtObj.mjOBJ_BODY, refname="nut")
-        s.intprm = np.array([3, 3, 1] + [0] * (len(s.intprm) - 3), dtype=np.int32)   # found + force, netforce
+        add_contact_sensor(spec, "washer_clamp", "washer", "nut", obj_kind="geom", ref_kind="body",
+                           reduce=REDUCE_NETFORCE)
 
     def bind(self, model):
         self.screw = ScrewState(model, self.joints)
         self.nut_id = model.body("nut").id
         self.post_mocap = int(model.body_mocapid[model.body("nut_post").id])
         self.washer_mocap = int(model.body_mocapid[model.body("washer").id])
-        self.clamp_adr = int(model.sensor_adr[model.sensor("washer_clamp").id])
+        self.clamp_sensor = ContactReader(model, "washer_clamp")
         self.mu_len = self.params.nut_factor * 2 * self.params.bolt_radius - self.params.pitch / (2 * np.pi)
 
     def reset(self, model, data, rng):
@@ -164,7 +162,7 @@ class NutTightening(Task):
 
     def clamp(self, data) -> float:
         """Contact force between washer and nut (N)."""
-        return float(np.linalg.norm(data.sensordata[self.clamp_adr + 1:self.clamp_adr + 4]))
+        return float(np.linalg.norm(self.clamp_sensor.net_force(data)))
 
     def status(self, model, data, t):
         if self.dropped:

@@ -32,12 +32,11 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from benchmark.sim.contact import ContactReader, add_contact_sensor
 from benchmark.sim.geometry import axis_angle_mat, mat_to_quat
 from benchmark.sim.scene import TABLE_TOP
 
 from ._tools import (
-    ContactReader,
-    add_pair_sensor,
     dry_friction,
     fixture,
     place_fixture,
@@ -126,7 +125,7 @@ class SyringePressing(Task):
         for i, y in enumerate((-half_gap - 0.004, half_gap + 0.004)):
             add_geom(rack, f"rack_rail{i}", GEOM.mjGEOM_BOX, (0.012, 0.004, rail_top / 2), grey,
                      pos=(0.022, y, rail_top / 2))
-        add_pair_sensor(spec, "syringe_hand", "syringe", hand.palm_body, num=1, subtree1=True)
+        add_contact_sensor(spec, "syringe_hand", "syringe", hand.palm_body, num=1)
         self.front = np.array([Lb, 0.0, 0.0])
 
     def bind(self, model):

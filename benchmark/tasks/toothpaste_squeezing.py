@@ -43,17 +43,13 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from benchmark.sim.contact import FORCE, FOUND, REDUCE_MAXFORCE, ContactReader, add_contact_sensor
 from benchmark.sim.geometry import axis_angle_mat, mat_to_quat
 from benchmark.sim.scene import TABLE_TOP
 from benchmark.sim.world import CONTROL_HZ
 
 from ._reach import HandReach
 from ._tools import (
-    FORCE,
-    FOUND,
-    REDUCE_MAXFORCE,
-    ContactReader,
-    add_pair_sensor,
     box_between,
     fixture,
     gentle_grasp,
@@ -164,9 +160,9 @@ class ToothpasteSqueezing(Task):
                      solref=[0.01, 1.0])
             self.blob_names.append(b.name)
         # squeeze: the hand's contacts on the tube body (not the lid)
-        add_pair_sensor(spec, "tube_squeeze", "tube", hand.palm_body, num=16, reduce=REDUCE_MAXFORCE,
-                        data=FOUND | FORCE)
-        add_pair_sensor(spec, "tube_hand", "tube", hand.palm_body, num=1, subtree1=True)
+        add_contact_sensor(spec, "tube_squeeze", "tube", hand.palm_body, num=16, reduce=REDUCE_MAXFORCE,
+                        data=FOUND | FORCE, obj_kind="body")
+        add_contact_sensor(spec, "tube_hand", "tube", hand.palm_body, num=1)
         self.rest_z = h + w
 
     def bind(self, model):
