@@ -18,7 +18,8 @@ import numpy as np
 from benchmark.registry import Registry
 from benchmark.sim.robots import FINGERS, HandSpec
 
-TASKS: Registry[type[Task]] = Registry("task")
+#: built-in tasks, then third-party ones from the entry-point group ``kinedex_bench.tasks``
+TASKS: Registry[type[Task]] = Registry("task", "kinedex_bench.tasks")
 
 
 def register_task(cls):

@@ -17,7 +17,8 @@ from .urdf import Joint, write_urdf
 
 ASSETS = Path(__file__).resolve().parents[2] / "assets"
 
-HANDS: Registry[HandSpec] = Registry("hand")
+#: built-in hands, then third-party ones from the entry-point group ``kinedex_bench.hands``
+HANDS: Registry[HandSpec] = Registry("hand", "kinedex_bench.hands")
 for _name, _spec in SPECS.items():
     HANDS.register(_name, _spec)
 
@@ -48,7 +49,12 @@ def generated_files() -> dict[str, str]:
 
 
 def urdf_path(hand: str, with_arm: bool = True) -> Path:
-    get_hand(hand)
+    """The URDF of ``hand`` mounted on the Panda (``with_arm``) or alone: a plugin hand's own files
+    (``HandSpec.urdf`` / ``hand_urdf``), else the generated asset of a built-in."""
+    spec = get_hand(hand)
+    own = spec.urdf if with_arm else spec.hand_urdf
+    if own:
+        return Path(own)
     return ASSETS / (f"panda_{hand}.urdf" if with_arm else f"{hand}.urdf")
 
 

@@ -64,6 +64,10 @@ class HandSpec:
     tcp_offset: tuple[float, float, float] = (0.08, -0.02, 0.12)   # grasp centre in the palm frame
     actuator_finger: tuple[int, ...] = ()                # finger index (FINGERS) of each actuator
     mount_rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)   # palm in the flange frame (URDF rpy)
+    #: a plugin hand's own URDF files (arm + hand, and the hand alone for placo); "" for the built-ins,
+    #: whose files ``python -m benchmark.sim.robots`` generates into benchmark/assets
+    urdf: str = ""
+    hand_urdf: str = ""
 
     @property
     def n_act(self) -> int:
