@@ -57,6 +57,8 @@ from pathlib import Path
 
 import numpy as np
 
+from policies.probes import ApproachProbe
+
 os.environ.setdefault("MUJOCO_GL", "egl")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
@@ -144,36 +146,20 @@ def train(trainer, label: str, report_every: int = 50) -> dict:
 
 def _rollouts(ckpt: Path, force_control: bool, seeds: list[int], max_s: float | None, batch: int,
               instrument=None) -> list[dict]:
-    """``run_policy_episodes`` of one checkpoint on ``seeds`` in lockstep blocks of ``batch`` (one env
-    per trial, batched DDIM sampling, each trial's own seeded noise), as the eval stage runs them;
-    ``instrument(env)`` may wrap each env before its block runs. Results in seed order."""
+    """The checkpoint's trials on ``seeds`` exactly as the eval stage runs them
+    (:func:`policies.evaluate.evaluate_checkpoint`, lockstep blocks of ``batch``); ``instrument(env)``
+    may wrap each env before its block runs. Results in seed order."""
     import torch
 
-    import benchmark.env as E
-    from policies.checkpoint import load_policy
-    from policies.ensembling import TemporalEnsembler
-    from policies.rollout import run_policy_episodes
+    from policies.evaluate import evaluate_checkpoint
 
     torch.set_num_threads(1)
-    policy = load_policy(ckpt)
-    meta = policy.checkpoint_info["metadata"]
-    variant = "full" if force_control else "no_force_control"
-    runs = []
-    for b in range(0, len(seeds), batch):
-        block = seeds[b : b + batch]
-        envs = [E.make(meta["task"], hand=meta["hand"], height=meta["height"], width=meta["width"],
-                       force_control=force_control) for _ in block]
-        for env in envs:
-            if instrument is not None:
-                instrument(env)
-        limit = max_s or envs[0].task.params.max_duration_s
-        t0 = time.perf_counter()
-        runs += run_policy_episodes(envs, policy, variant, block, max_steps=int(round(limit * 10)),
-                                    make_ensembler=lambda: TemporalEnsembler.from_adaptation_rate(-0.01))
-        for env in envs:
-            env.close()
-        log(f"{variant}: {len(block)} trials in {time.perf_counter() - t0:.0f} s wall")
-    return runs
+    t0 = time.perf_counter()
+    ev = evaluate_checkpoint(ckpt, seeds, "full" if force_control else "no_force_control", batch=batch, max_s=max_s,
+                             wrap_env=instrument,
+                             on_block=lambda ev, block, envs: log(f"{ev.variant.name}: {len(block)} trials, "
+                                                                  f"{time.perf_counter() - t0:.0f} s wall so far"))
+    return ev.runs
 
 
 def evaluate(ckpt: Path, label: str, force_control: bool, seeds: list[int], out: Path, max_s: float | None,
@@ -197,35 +183,6 @@ def evaluate(ckpt: Path, label: str, force_control: bool, seeds: list[int], out:
     return trials
 
 
-class ApproachProbe:
-    """How close do the fingers get to an object? Per call: the smallest surface distance (m, by
-    ``mj_geomDistance``, capped at ``distmax``) between the collision geoms of the hand's fingertip
-    links (``hand.tip_bodies``) and those of ``body``, and how far (m) the body has risen above its
-    height at the first call."""
-
-    def __init__(self, model, body: str, tip_bodies, distmax: float = 1.0):
-        def geoms(bodies):
-            ids = {model.body(b).id for b in bodies}
-            return [g for g in range(model.ngeom) if int(model.geom_bodyid[g]) in ids
-                    and (model.geom_contype[g] or model.geom_conaffinity[g])]
-
-        self.bid, self.distmax = model.body(body).id, float(distmax)
-        self.tips, self.obj = geoms(tip_bodies), geoms([body])
-        if not self.tips or not self.obj:
-            raise ValueError(f"no collision geoms on the fingertips or on {body!r}")
-        self.z0: float | None = None
-        self._fromto = np.zeros(6)
-
-    def __call__(self, model, data) -> tuple[float, float]:
-        import mujoco
-
-        z = float(data.xpos[self.bid][2])
-        self.z0 = z if self.z0 is None else self.z0
-        gap = min(mujoco.mj_geomDistance(model, data, a, b, self.distmax, self._fromto)
-                  for a in self.tips for b in self.obj)
-        return float(gap), z - self.z0
-
-
 def approach(ckpt: Path, label: str, force_control: bool, seeds: list[int], out: Path, max_s: float | None,
              body: str, batch: int = 10) -> list:
     """The rollouts of :func:`evaluate` again (same seeds, same blocks, same sampling noise),
@@ -246,6 +203,7 @@ def approach(ckpt: Path, label: str, force_control: bool, seeds: list[int], out:
                 return res
 
             env.step = step
+            return env
 
         runs = _rollouts(ckpt, force_control, todo, max_s, batch, instrument)
         for seed, r, rec in zip(todo, runs, records):

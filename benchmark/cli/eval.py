@@ -26,66 +26,38 @@ def run(args) -> int:
     from collections import Counter
     from pathlib import Path
 
-    import numpy as np
     from tqdm import tqdm
 
-    import benchmark.env as E
-    from policies.checkpoint import load_policy
-    from policies.ensembling import TemporalEnsembler
-    from policies.rollout import run_policy_episodes
-    from policies.variants import get_variant
+    from policies.evaluate import evaluate_checkpoint, save_force_trace
 
     if args.trials < 1:
         raise ValueError("--trials must be >= 1")
-    policy = load_policy(args.checkpoint)
-    info = policy.checkpoint_info
-    meta = info.get("metadata") or {}
-    if "task" not in meta:
-        raise ValueError(f"{args.checkpoint} carries no task metadata (trained outside kinedex-bench?)")
-    variant = get_variant(args.variant or info["variant"])
-    if variant.checkpoint_variant != info["variant"]:
-        raise ValueError(f"variant {variant.name!r} is evaluated with a {variant.checkpoint_variant!r} checkpoint, "
-                         f"this one is {info['variant']!r}")
-    if args.batch < 1:
-        raise ValueError("--batch must be >= 1")
+    seeds = [args.seed + i for i in range(args.trials)]
+    bar = tqdm(total=args.trials, desc=f"eval {Path(args.checkpoint).name}", file=sys.stderr,
+               disable=not sys.stderr.isatty())
 
-    def make_env():
-        env = E.make(meta["task"], hand=meta["hand"], height=meta["height"], width=meta["width"],
-                     force_control=variant.force_control)
+    def wrap_env(env):
         if args.video:
             from benchmark.video import FrameRecorder
 
             return FrameRecorder(env)
         return env
 
-    seeds = [args.seed + i for i in range(args.trials)]
-    envs = [make_env() for _ in range(min(args.batch, args.trials))]
-    max_s = args.max_s or envs[0].task.params.max_duration_s
-    results = []
-    bar = tqdm(total=args.trials, desc=f"eval {meta['task']}/{variant.name}", file=sys.stderr,
-               disable=not sys.stderr.isatty())
-    for b in range(0, len(seeds), args.batch):
-        block = seeds[b:b + args.batch]
-        runs = run_policy_episodes(envs, policy, variant, block, max_steps=int(round(max_s * 10)),
-                                   make_ensembler=lambda: TemporalEnsembler.from_adaptation_rate(-0.01))
-        for env, seed, r in zip(envs, block, runs):
-            if args.video:
-                env.save(Path(args.video) / f"{meta['task']}_{variant.name}_{seed}.mp4",
-                         caption=f"{meta['task']} {variant.name} seed {seed}")
-            if args.traces:
-                Path(args.traces).mkdir(parents=True, exist_ok=True)
-                np.savez_compressed(Path(args.traces) / f"{meta['task']}__{variant.name}__{seed}.npz",
-                                    t=np.arange(len(r["sensed_force"])) / 10.0, predicted=r["predicted_force"],
-                                    sensed=r["sensed_force"])
-            results.append(r)
+    def on_block(ev, block, envs):
+        if args.video:
+            for env, seed in zip(envs, block):
+                env.save(Path(args.video) / f"{ev.task}_{ev.variant.name}_{seed}.mp4",
+                         caption=f"{ev.task} {ev.variant.name} seed {seed}")
         bar.update(len(block))
+
+    ev = evaluate_checkpoint(args.checkpoint, seeds, variant=args.variant, batch=args.batch, max_s=args.max_s,
+                             wrap_env=wrap_env, on_block=on_block)
     bar.close()
-    for env in envs:
-        env.close()
-    out = {"task": meta["task"], "variant": variant.name, "trials": len(results),
-           "successes": int(sum(r["success"] for r in results)),
-           "failures": dict(Counter(r["failure_reason"] for r in results if not r["success"])),
-           "seeds": seeds}
+    if args.traces:
+        for seed, r in zip(seeds, ev.runs):
+            save_force_trace(Path(args.traces) / f"{ev.task}__{ev.variant.name}__{seed}.npz", r)
+    out = {"task": ev.task, "variant": ev.variant.name, "trials": len(ev.runs), "successes": ev.successes,
+           "failures": dict(Counter(r["failure_reason"] for r in ev.runs if not r["success"])), "seeds": seeds}
     if args.json:
         emit_json(out)
     else:

@@ -185,11 +185,10 @@ def train(params: dict, inputs: dict, work: Path) -> dict:
 
 @stage("eval")
 def evaluate(params: dict, inputs: dict, work: Path) -> dict:
-    """Evaluate a checkpoint for a block of paired seeds; keeps predicted vs sensed force traces."""
-    import benchmark.env as E
-    from policies.checkpoint import load_policy
-    from policies.ensembling import TemporalEnsembler
-    from policies.rollout import run_policy_episodes
+    """Evaluate a checkpoint for a block of paired seeds (:func:`policies.evaluate.evaluate_checkpoint`,
+    the block's trials in lockstep); keeps predicted vs sensed force traces and two clips."""
+    from benchmark.sim.world import POLICY_HZ
+    from policies.evaluate import evaluate_checkpoint, save_force_trace
     from policies.variants import get_variant
 
     variant = get_variant(params["variant"])
@@ -199,28 +198,16 @@ def evaluate(params: dict, inputs: dict, work: Path) -> dict:
                            for s in params["seeds"]],
                 "task": params["task"], "hand": params["hand"], "collector": params["collector"],
                 "variant": variant.name}
-    ckpt = Path(_only(inputs)["dir"]) / trained["checkpoint"]
-    policy = load_policy(ckpt)
-    meta = policy.checkpoint_info["metadata"]
     seeds = [int(s) for s in params["seeds"]]
-    # one environment per trial: the block's trials run in lockstep with batched policy inference
-    envs = [E.make(meta["task"], hand=meta["hand"], height=meta["height"], width=meta["width"],
-                   force_control=variant.force_control) for _ in seeds]
-    max_s = params.get("max_s") or envs[0].task.params.max_duration_s
-    runs = run_policy_episodes(envs, policy, variant, seeds, max_steps=int(round(max_s * 10)),
-                               make_ensembler=lambda: TemporalEnsembler.from_adaptation_rate(-0.01),
-                               record=("front_rgb", "tactile"))
-    (work / "traces").mkdir(exist_ok=True)
+    ev = evaluate_checkpoint(Path(_only(inputs)["dir"]) / trained["checkpoint"], seeds, variant.name,
+                             max_s=params.get("max_s"), record=("front_rgb", "tactile"))
     trials = []
-    for seed, r in zip(seeds, runs):
-        np.savez_compressed(work / "traces" / f"{seed}.npz", t=np.arange(len(r["sensed_force"])) / 10.0,
-                            predicted=r["predicted_force"], sensed=r["sensed_force"])
+    for seed, r in zip(seeds, ev.runs):
+        save_force_trace(work / "traces" / f"{seed}.npz", r)
         trials.append({"seed": seed, "success": r["success"], "failure_reason": r["failure_reason"] or "",
-                       "duration_s": r["steps"] / 10.0})
-    for env in envs:
-        env.close()
+                       "duration_s": r["steps"] / POLICY_HZ})
     clips = _clips(work, ((s, r["success"], r["failure_reason"],
                            lambda r=r: (r["recorded"].get("front_rgb"), r["recorded"].get("tactile")))
-                          for s, r in zip(seeds, runs)))
-    return {"trials": trials, "task": meta["task"], "hand": meta["hand"], "collector": meta["collector"],
+                          for s, r in zip(seeds, ev.runs)))
+    return {"trials": trials, "task": ev.task, "hand": ev.hand, "collector": ev.collector,
             "variant": variant.name, "pid": os.getpid(), "clips": clips}

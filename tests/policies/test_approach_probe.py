@@ -1,16 +1,17 @@
-"""tools/policy_learning.py's ApproachProbe: fingertip-to-object surface distance and object lift."""
+"""policies.probes.ApproachProbe: fingertip-to-object surface distance and object lift."""
 
 import mujoco
 import numpy as np
 
 import benchmark.env as E
+from policies.probes import ApproachProbe
 
 
-def test_probe_reads_distance_and_lift(policy_learning_tool):
+def test_probe_reads_distance_and_lift():
     env = E.make("bottle_picking", hand="xhand", render=False)
     env.reset(seed=1000)
     m, d = env.world.model, env.world.data
-    probe = policy_learning_tool.ApproachProbe(m, "bottle", env.world.hand.tip_bodies)
+    probe = ApproachProbe(m, "bottle", env.world.hand.tip_bodies)
     gap0, rise0 = probe(m, d)
     assert 0.05 < gap0 < 1.0 and rise0 == 0.0  # the hand starts well clear of the bottle
     # carry the bottle (free joint) 2 cm up, to right under the thumb tip: the gap closes, the lift reads 2 cm
