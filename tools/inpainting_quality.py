@@ -2,62 +2,42 @@
 
     MUJOCO_GL=egl OMP_NUM_THREADS=1 python tools/inpainting_quality.py STORE [STORE ...] [--inpainters telea,temporal]
 
-Per store (one task, one resolution) and view: the frame-weighted mean over its episodes of
-:func:`benchmark.preprocess.quality.evaluate_episode` (masked region = segmenter mask | simulator mask),
-with the segmenter the pipeline uses (``oracle``, ``dilation_px=2``, ``boundary_noise_px=1.0``, seeded
-by the episode), and each inpainter's throughput on one core (frames of both views / process CPU
-time). The replay render is used only here, to measure; the inpainters get no context. Prints one
-JSON object per (store, inpainter, view).
+Per store (one task, one resolution) and view: the frame-weighted mean over its episodes of the
+pipeline's own measurement (:func:`benchmark.preprocess.measure.measure_episode`: masked region =
+segmenter mask | simulator mask), with the segmenter the pipeline uses (``oracle``,
+``dilation_px=2``, ``boundary_noise_px=1.0``, seeded by the episode). Throughput per inpainter is
+``make perf``'s (``--only inpainters``). Prints one JSON object per (store, inpainter, view).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import time
 
 import cv2
 
 from benchmark.dataset import EpisodeStore
 from benchmark.preprocess import make_inpainter, make_segmenter
-from benchmark.preprocess.quality import aggregate_episodes, evaluate_episode
+from benchmark.preprocess.measure import VIEWS, measure_episode, quality_rows
 from collectors.recording import SimReplayContext
-
-VIEWS = ("front", "wrist")
 
 
 def measure(store: str, inpainters: list[str], seg_params: dict) -> list[dict]:
     st = EpisodeStore.open(store)
     seg = make_segmenter("oracle", **seg_params)
-    res: dict[str, list] = {n: [] for n in inpainters}
-    cpu = dict.fromkeys(inpainters, 0.0)
-    n_frames, shape = 0, None
+    results: dict[str, list] = {n: [] for n in inpainters}
+    shape = None
     for i in range(len(st)):
         ep = st.get_episode(i)
-        ctx = SimReplayContext(ep, seed=int(ep.meta["seed"]))
         frames = {v: ep.data[f"{v}_rgb"] for v in VIEWS}
-        clean = {v: ctx.render_clean(v) for v in VIEWS}
-        oracle = {v: ctx.operator_mask(v) for v in VIEWS}
-        masks = {v: seg.segment(frames[v], ctx, view=v) for v in VIEWS}
-        ctx.close()
         shape = frames["front"].shape[1:3]
-        n_frames += sum(len(f) for f in frames.values())
+        ctx = SimReplayContext(ep, seed=int(ep.meta["seed"]))
         for name in inpainters:
-            inp, filled = make_inpainter(name), {}
-            for v in VIEWS:
-                t0 = time.process_time()
-                filled[v] = inp.inpaint(frames[v], masks[v], view=v)  # no context: not privileged
-                cpu[name] += time.process_time() - t0
-            res[name].append(evaluate_episode(frames, clean, masks, oracle, filled))
-    rows = []
-    for name in inpainters:
-        agg = aggregate_episodes(res[name])
-        for v in VIEWS:
-            rows.append({"store": store, "size": f"{shape[0]}x{shape[1]}", "episodes": len(st),
-                         "frames": agg["n_frames"][v], "inpainter": name, "view": v,
-                         "psnr_masked": round(agg["psnr_masked"][v], 2), "ssim_masked": round(agg["ssim_masked"][v], 3),
-                         "fps_one_core": round(n_frames / max(cpu[name], 1e-9), 1)})
-    return rows
+            results[name].append(measure_episode(frames, seg, make_inpainter(name), ctx)[2])
+        ctx.close()
+    return [row for name in inpainters
+            for row in quality_rows(results[name], store=store, size=f"{shape[0]}x{shape[1]}", episodes=len(st),
+                                    inpainter=name)]
 
 
 def main() -> None:

@@ -29,7 +29,8 @@ def run(args) -> int:
     from benchmark.dataset import EpisodeStore
     from benchmark.preprocess import make_inpainter, make_segmenter, preprocess_episode
     from benchmark.preprocess.base import ArrayContext, ContextError
-    from benchmark.preprocess.quality import aggregate_episodes, evaluate_episode
+    from benchmark.preprocess.measure import measure_episode
+    from benchmark.preprocess.quality import aggregate_episodes
 
     src = EpisodeStore.open(args.dataset)
     if Path(args.out).exists():
@@ -48,11 +49,11 @@ def run(args) -> int:
             masks = {v: ep.data[f"operator_mask_{v}"] for v in VIEWS if f"operator_mask_{v}" in ep.data}
             ctx = ArrayContext(operator_masks=masks or None, seed=int(ep.meta.get("seed", 0)), views=VIEWS)
         frames = {v: ep.data[f"{v}_rgb"] for v in VIEWS}
-        filled, masks = preprocess_episode(frames, seg, inp, ctx)
         if has_state and not args.no_quality:
-            clean = {v: ctx.render_clean(v) for v in VIEWS}
-            oracle = {v: ctx.operator_mask(v) for v in VIEWS}
-            results.append(evaluate_episode(frames, clean, masks, oracle, filled))
+            filled, _, result = measure_episode(frames, seg, inp, ctx)
+            results.append(result)
+        else:
+            filled, _ = preprocess_episode(frames, seg, inp, ctx)
         for v in VIEWS:
             ep.data[f"{v}_rgb_inpainted"] = np.ascontiguousarray(filled[v])
         if has_state:

@@ -117,10 +117,11 @@ def preprocess(params: dict, inputs: dict, work: Path) -> dict:
 
 @stage("quality")
 def quality(params: dict, inputs: dict, work: Path) -> dict:
-    """Inpainting quality against the clean re-render, per segmenter x inpainter x view."""
+    """Inpainting quality against the clean re-render, per segmenter x inpainter x view
+    (:func:`benchmark.preprocess.measure.measure_episode`)."""
     from benchmark.dataset import EpisodeStore
     from benchmark.preprocess import make_inpainter, make_segmenter
-    from benchmark.preprocess.quality import aggregate_episodes, evaluate_episode
+    from benchmark.preprocess.measure import VIEWS, measure_episode, quality_rows
     from collectors.recording import SimReplayContext
 
     src = EpisodeStore.open(Path(_only(inputs)["dir"]) / STORE)
@@ -134,21 +135,9 @@ def quality(params: dict, inputs: dict, work: Path) -> dict:
             for i in idx:
                 ep = src.get_episode(i)
                 ctx = SimReplayContext(ep, seed=int(ep.meta["seed"]))
-                frames, clean, masks, oracle, filled = {}, {}, {}, {}, {}
-                for v in ("front", "wrist"):
-                    frames[v] = ep.data[f"{v}_rgb"]
-                    clean[v] = ctx.render_clean(v)
-                    oracle[v] = ctx.operator_mask(v)
-                    masks[v] = seg.segment(frames[v], ctx, view=v)
-                    filled[v] = inp.inpaint(frames[v], masks[v], ctx, view=v)
-                results.append(evaluate_episode(frames, clean, masks, oracle, filled))
+                results.append(measure_episode({v: ep.data[f"{v}_rgb"] for v in VIEWS}, seg, inp, ctx)[2])
                 ctx.close()
-            agg = aggregate_episodes(results)
-            for v in ("front", "wrist"):
-                rows.append({"task": params["task"], "segmenter": seg_name, "inpainter": inp_name, "view": v,
-                             **{m: float(agg[m][v]) for m in ("psnr_masked", "ssim_masked", "psnr_full",
-                                                              "ssim_full", "mask_iou")},
-                             "frames": int(sum(r["n_frames"][v] for r in results))})
+            rows += quality_rows(results, task=params["task"], segmenter=seg_name, inpainter=inp_name)
     return {"rows": rows}
 
 
