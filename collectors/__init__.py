@@ -9,27 +9,9 @@ a :class:`Collector` subclass (or a factory with the same signature,
 
 from __future__ import annotations
 
-from benchmark.registry import Registry
-
 from .base import Collector, OracleCollector, make_collection_env
 from .operator.params import OperatorParams
-
-COLLECTORS: Registry = Registry("collector", "kinedex_bench.collectors")
-
-
-def register_collector(cls):
-    """Class decorator registering a built-in collector under its ``name``."""
-    COLLECTORS.register(cls.name, cls)
-    return cls
-
-
-def make_collector(name: str, operator: dict | OperatorParams | None = None, **params) -> Collector:
-    """Instantiate the collector ``name`` with operator overrides (``{"operator.video_delay_ms": 0}``
-    or an :class:`OperatorParams`) and collector parameters (e.g. ``max_demo_s``)."""
-    cls = COLLECTORS.get(name)
-    op = operator if isinstance(operator, OperatorParams) else OperatorParams.from_overrides(operator or {})
-    return cls(operator=op, **params)
-
+from .registry import COLLECTORS, make_collector, register_collector
 
 register_collector(OracleCollector)
 

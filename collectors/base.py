@@ -24,7 +24,7 @@ the state the attempt ended in), see :mod:`collectors.recording`:
 ``Episode.meta``: task, collector, hand, seed, success, failure_reason, duration_s (simulated
 demonstration time = human time), operator (parameters), model_fingerprint, collector_info,
 extra (image size, task and collector parameters, recorded model changes: what
-:func:`collectors.recording.episode_renderer` needs to rebuild the scene).
+:func:`collectors.replay.episode_renderer` needs to rebuild the scene).
 """
 
 from __future__ import annotations

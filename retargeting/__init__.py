@@ -1,8 +1,8 @@
 """kinedex-bench: retargeting — the VR-teleoperation path from a tracked human hand to robot commands.
 
-* ``human_hand``: 21-keypoint human hand model (MediaPipe order), ``TrackedHand`` (Quest-like
-  tracker: noise, delay, rate, dropouts), ``human_params_from_robot`` (pose a human hand from a
-  robot hand configuration).
+* ``human_hand``: 21-keypoint human hand model (MediaPipe order).
+* ``tracking``: ``TrackedHand`` (Quest-like tracker: noise, delay, rate, dropouts).
+* ``fitting``: ``human_params_from_robot`` (pose a human hand from a robot hand configuration).
 * ``vector``: ``VectorRetargeter`` (placo): keypoints -> hand actuator targets.
 * ``clik``: ``CLIK`` (Pinocchio): tcp pose target -> Panda joint positions; ``tcp_target`` (keypoints -> tcp pose).
 * ``filters``: ``LowPass``, ``OneEuro``.
@@ -12,6 +12,7 @@
 
 from .clik import CLIK, tcp_target
 from .filters import LowPass, OneEuro
+from .fitting import fit_error, human_params_from_robot
 from .human_hand import (
     DEFAULT_HAND,
     N_KP,
@@ -19,10 +20,6 @@ from .human_hand import (
     PARAM_NAMES,
     RELAXED,
     HumanHandModel,
-    TrackedHand,
-    TrackingResult,
-    fit_error,
-    human_params_from_robot,
     joint_angles,
     keypoints,
     palm_frame,
@@ -30,6 +27,7 @@ from .human_hand import (
     tip_vectors,
 )
 from .kinematics import HandKinematics
+from .tracking import TrackedHand, TrackingResult
 from .vector import VectorRetargeter, finger_scales
 
 __all__ = [

@@ -22,8 +22,9 @@ import time
 import numpy as np
 
 from .clik import CLIK
-from .human_hand import D2R, N_PARAMS, OPP, RELAXED, TrackedHand, keypoints, synthetic_keypoints
+from .human_hand import D2R, N_PARAMS, OPP, RELAXED, keypoints, synthetic_keypoints
 from .kinematics import HandKinematics
+from .tracking import TrackedHand
 from .vector import VectorRetargeter
 
 RATE_HZ = 30.0

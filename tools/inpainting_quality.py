@@ -19,7 +19,7 @@ import cv2
 from benchmark.dataset import EpisodeStore
 from benchmark.preprocess import make_inpainter, make_segmenter
 from benchmark.preprocess.measure import VIEWS, measure_episode, quality_rows
-from collectors.recording import SimReplayContext
+from collectors.replay import SimReplayContext
 
 
 def measure(store: str, inpainters: list[str], seg_params: dict) -> list[dict]:

@@ -42,7 +42,7 @@ def run(args) -> int:
 
     def transform(ep):
         if has_state:
-            from collectors.recording import SimReplayContext
+            from collectors.replay import SimReplayContext
 
             ctx = SimReplayContext(ep, seed=int(ep.meta.get("seed", 0)))
         else:   # recorded masks still serve the oracle segmenter; `replay` will say what is missing

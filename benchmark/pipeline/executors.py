@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 
 from tqdm import tqdm
 
+from . import stages  # noqa: F401  (registers the package's stages in the driver and in every worker)
 from .jobs import Job, JobStore, assign_keys, run_job, stage_source
 
 

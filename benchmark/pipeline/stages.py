@@ -77,7 +77,7 @@ def preprocess(params: dict, inputs: dict, work: Path) -> dict:
     (``<cam>_rgb_inpainted``) with the profile's segmenter and inpainter."""
     from benchmark.dataset import EpisodeStore
     from benchmark.preprocess import make_inpainter, make_segmenter, preprocess_episode
-    from collectors.recording import SimReplayContext
+    from collectors.replay import SimReplayContext
 
     out_path = work / STORE
     if out_path.exists():        # an interrupted merge is redone from scratch
@@ -122,7 +122,7 @@ def quality(params: dict, inputs: dict, work: Path) -> dict:
     from benchmark.dataset import EpisodeStore
     from benchmark.preprocess import make_inpainter, make_segmenter
     from benchmark.preprocess.measure import VIEWS, measure_episode, quality_rows
-    from collectors.recording import SimReplayContext
+    from collectors.replay import SimReplayContext
 
     src = EpisodeStore.open(Path(_only(inputs)["dir"]) / STORE)
     rows = []

@@ -5,7 +5,7 @@ For one episode: segment and inpaint every view (:func:`benchmark.preprocess.pre
 the same call preprocessing makes), then compare with the context's clean re-render and operator
 masks (:func:`benchmark.preprocess.quality.evaluate_episode`). The context is a
 :class:`benchmark.preprocess.base.PreprocessContext` made by the caller (the recorded episode
-replayed in its simulator: ``collectors.recording.SimReplayContext``), so this module needs no
+replayed in its simulator: ``collectors.replay.SimReplayContext``), so this module needs no
 collector.
 """
 

@@ -12,7 +12,8 @@ from benchmark.dataset import Episode, EpisodeStore
 from benchmark.preprocess import make_inpainter, make_segmenter
 from collectors import make_collection_env, make_collector
 from collectors.operator.body import operator_geom_ids
-from collectors.recording import SimReplayContext, render_option
+from collectors.recording import render_option
+from collectors.replay import SimReplayContext
 
 
 @pytest.fixture(scope="module")

@@ -8,7 +8,7 @@ from benchmark.dataset import EpisodeStore
 from benchmark.preprocess.base import MissingSimStateError, PreprocessContext
 from benchmark.tasks import TASKS
 from collectors import make_collection_env, make_collector
-from collectors.recording import SimReplayContext, episode_renderer
+from collectors.replay import SimReplayContext, episode_renderer
 
 from .conftest import H, W
 
