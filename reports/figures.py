@@ -18,6 +18,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from reports import paper
+from reports.force_tracking import pearson
 from reports.schema import ForceTrace
 from reports.stats import wilson_interval
 from reports.tables import (
@@ -284,7 +285,7 @@ def force_tracking_figure(
                 ax.plot(tr.t, tr.sensed[:, finger], color=PALETTE[0], lw=1.6, label="sensed")
                 ax.plot(tr.t, tr.predicted[:, finger], color=PALETTE[1], lw=1.4, ls="--", label="predicted")
                 contact = tr.predicted[:, finger] > contact_threshold
-                r = _pearson(tr.predicted[contact, finger], tr.sensed[contact, finger])
+                r = pearson(tr.predicted[contact, finger], tr.sensed[contact, finger])
                 ax.set_title(f"{task} — {label} (seed {tr.seed}; r = {r:.2f} over {int(contact.sum())} "
                              "contact steps)" if np.isfinite(r) else f"{task} — {label} (seed {tr.seed}; r undefined)")
                 if v in paper.FORCE_TRACKING_FINDING:
@@ -295,12 +296,6 @@ def force_tracking_figure(
                 if i == 0 and j == 0:
                     ax.legend(loc="best")
         return _save(fig, path)
-
-
-def _pearson(x: np.ndarray, y: np.ndarray) -> float:
-    if len(x) < 3 or np.std(x) < 1e-12 or np.std(y) < 1e-12:
-        return float("nan")
-    return float(np.corrcoef(x, y)[0, 1])
 
 
 # --------------------------------------------------------------------------------------------

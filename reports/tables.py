@@ -594,8 +594,8 @@ def sweep_table(trials: pd.DataFrame, expected: PlanLike = None) -> pd.DataFrame
 def force_tracking_table(traces: Sequence[ForceTrace], contact_threshold: float = 0.5) -> pd.DataFrame:
     """Per task × variant: RMS error between predicted and sensed fingertip force over every step,
     and over the contact steps (predicted > ``contact_threshold`` N) the thumb's Pearson r (mean of
-    the per-trial r) and mean absolute error (:mod:`policies.force_tracking`)."""
-    from policies.force_tracking import aggregate_tracking, force_tracking_stats
+    the per-trial r) and mean absolute error (:mod:`reports.force_tracking`)."""
+    from .force_tracking import aggregate_tracking, force_tracking_stats
 
     title = "Force tracking: does the sensed force follow the predicted force?"
     if not traces:

@@ -1,6 +1,6 @@
 """The software a run's numbers came from, as the report's header states it, and the warning when
 its jobs were made with different versions (read from ``run_info.json``; see
-:mod:`benchmark.pipeline.versions`)."""
+:mod:`benchmark.app.pipeline.versions`)."""
 
 from __future__ import annotations
 

@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from benchmark.cli import main
+from benchmark.app.cli import main
 
 
 def _json(capsys) -> dict:

@@ -13,7 +13,7 @@ store, a finished training run and finished evaluations):
    ``TemporalEnsembler.from_adaptation_rate(-0.01)``, the task's own time limit;
 4. evaluate the trained checkpoint again with force control off (``no_force_control``: the env made
    with ``force_control=False``) on the same seeds, and compare force tracking
-   (:func:`policies.force_tracking.force_tracking_stats`) with and without force control;
+   (:func:`reports.force_tracking.force_tracking_stats`) with and without force control;
 5. the same comparison with a perfect policy: every demo's recorded actions replayed open loop
    with force control on and off (:func:`demo_replay`).
 
@@ -310,7 +310,7 @@ def summary(trials: list) -> dict:
 
 
 def tracking(trials: list, threshold: float) -> dict:
-    from policies.force_tracking import aggregate_tracking, force_tracking_stats
+    from reports.force_tracking import aggregate_tracking, force_tracking_stats
 
     per = [force_tracking_stats(t["predicted"], t["sensed"], threshold) for t in trials]
     # every step, in contact or not: does the sensed force rise and fall with the predicted one?

@@ -5,7 +5,7 @@ import json
 
 import pandas as pd
 
-from benchmark.cli import main
+from benchmark.app.cli import main
 from benchmark.dataset import EpisodeStore
 
 

@@ -31,7 +31,7 @@ def installed(tmp_path, monkeypatch):
 def test_entry_point_plugin_is_discovered_and_collects(installed, capsys):
     assert "scripted" in COLLECTORS.names()
     assert COLLECTORS.source("scripted") == "plugin:kinedex_scripted_collector:ScriptedCollector"
-    from benchmark.cli import main
+    from benchmark.app.cli import main
 
     assert main(["list", "collectors"]) == 0
     assert "scripted" in capsys.readouterr().out

@@ -11,7 +11,7 @@ import signal
 import time
 from pathlib import Path
 
-from benchmark.pipeline.jobs import Job, assign_keys, stage
+from benchmark.app.pipeline.jobs import Job, assign_keys, stage
 
 
 def _log(params: dict, event: str) -> None:

@@ -6,7 +6,7 @@ import sys
 
 import pytest
 
-from benchmark.pipeline.jobs import STAGES, Job, JobStore, assign_keys, load_stage, run_job, stage_source
+from benchmark.app.pipeline.jobs import STAGES, Job, JobStore, assign_keys, load_stage, run_job, stage_source
 
 ds = sys.modules["kinedex_pipeline_test_stages"]
 
@@ -82,7 +82,7 @@ def test_stages_are_found_from_their_source_file(tmp_path):
     src = stage_source("t_value")
     assert src[0] == "kinedex_pipeline_test_stages" and src[1].endswith("dummy_stages.py")
     mod = tmp_path / "my_stage_file.py"
-    mod.write_text("from benchmark.pipeline.jobs import stage\n\n@stage('t_from_file')\n"
+    mod.write_text("from benchmark.app.pipeline.jobs import stage\n\n@stage('t_from_file')\n"
                    "def f(params, inputs, work):\n    return {'ok': 1}\n")
     try:
         fn = load_stage("t_from_file", ("not_importable_by_this_name", str(mod)))

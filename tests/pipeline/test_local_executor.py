@@ -6,8 +6,8 @@ import sys
 
 import pytest
 
-from benchmark.pipeline.executors import LocalExecutor
-from benchmark.pipeline.jobs import JobStore
+from benchmark.app.pipeline.executors import LocalExecutor
+from benchmark.app.pipeline.jobs import JobStore
 
 ds = sys.modules["kinedex_pipeline_test_stages"]
 pytestmark = pytest.mark.xdist_group("executors")
@@ -99,7 +99,7 @@ import importlib.util, sys
 spec = importlib.util.spec_from_file_location("kinedex_pipeline_test_stages", {str(Path(ds.__file__))!r})
 ds = importlib.util.module_from_spec(spec); sys.modules[spec.name] = ds; spec.loader.exec_module(ds)
 from pathlib import Path
-from benchmark.pipeline.executors import LocalExecutor
+from benchmark.app.pipeline.executors import LocalExecutor
 jobs = ds.graph(ds.job("long", Path({str(tmp_path)!r}), 1, sleep=60))
 LocalExecutor(workers=1).run({str(tmp_path / "run")!r}, jobs, progress=False)
 """

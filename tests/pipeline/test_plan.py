@@ -3,8 +3,8 @@ done once, and ``--only`` restricting it to a stage and its inputs."""
 
 import pytest
 
-from benchmark.pipeline.plan import STAGE_KINDS, build_plan, restrict
-from benchmark.pipeline.profiles import NINE_TASKS, VARIANTS, get_profile
+from benchmark.app.pipeline.plan import STAGE_KINDS, build_plan, restrict
+from benchmark.app.pipeline.profiles import NINE_TASKS, VARIANTS, get_profile
 
 
 def _ids(plan, kind):

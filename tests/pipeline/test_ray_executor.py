@@ -8,15 +8,15 @@ import sys
 
 import pytest
 
-from benchmark.pipeline.executors import LocalExecutor
-from benchmark.pipeline.jobs import Job, JobStore
+from benchmark.app.pipeline.executors import LocalExecutor
+from benchmark.app.pipeline.jobs import Job, JobStore
 
 ds = sys.modules["kinedex_pipeline_test_stages"]
 pytestmark = pytest.mark.xdist_group("ray")
 
 
 ray = pytest.importorskip("ray", reason="Ray is not installed (pip install 'kinedex-bench[ray]')")
-from benchmark.pipeline.ray_executor import RayBackend, RayExecutor, ray_cluster  # noqa: E402
+from benchmark.app.pipeline.ray_executor import RayBackend, RayExecutor, ray_cluster  # noqa: E402
 
 
 def _committed(run, jobs):
@@ -103,7 +103,7 @@ def test_smoke_profile_on_ray_gives_the_local_trials_table(cluster, tmp_path):
     studies) on the 2-CPU Ray cluster and on the local executor: same seeds, same trials table."""
     import pandas as pd
 
-    from benchmark.pipeline import run_bench
+    from benchmark.app.pipeline import run_bench
 
     quiet = dict(progress=False, log=lambda m: None)
     on_ray = run_bench("smoke", out=tmp_path / "ray", executor=RayExecutor(), **quiet)

@@ -7,11 +7,11 @@ import sys
 
 import pytest
 
-from benchmark.pipeline.ray_executor import RayExecutor
+from benchmark.app.pipeline.ray_executor import RayExecutor
 
 
 def test_a_missing_ray_names_the_extra_to_install(monkeypatch):
-    from benchmark.pipeline.bench import make_executor
+    from benchmark.app.pipeline.bench import make_executor
 
     monkeypatch.setitem(sys.modules, "ray", None)   # import ray -> ImportError
     with pytest.raises(ImportError, match=r"pip install 'kinedex-bench\[ray\]'"):
@@ -48,7 +48,7 @@ class _FakeRay:
     ("auto", True, []),                                                    # the caller's connection
 ])
 def test_connects_as_asked_and_only_undoes_its_own_connection(monkeypatch, tmp_path, address, connected, expected):
-    import benchmark.pipeline.ray_executor as rx
+    import benchmark.app.pipeline.ray_executor as rx
 
     fake = _FakeRay(connected)
     monkeypatch.setattr(rx, "import_ray", lambda: fake)
@@ -61,8 +61,8 @@ def test_connects_as_asked_and_only_undoes_its_own_connection(monkeypatch, tmp_p
 def test_only_the_ray_executor_module_imports_ray_and_only_when_used():
     import subprocess
 
-    code = ("import sys, benchmark.pipeline, benchmark.pipeline.bench, benchmark.pipeline.ray_executor, "
-            "benchmark.pipeline.perf, benchmark.cli.bench; print('ray' in sys.modules)")
+    code = ("import sys, benchmark.app.pipeline, benchmark.app.pipeline.bench, benchmark.app.pipeline.ray_executor, "
+            "benchmark.app.pipeline.perf, benchmark.app.cli.bench; print('ray' in sys.modules)")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr[-2000:]
     assert r.stdout.strip() == "False"

@@ -9,8 +9,8 @@ import sys
 
 import pytest
 
-from benchmark.pipeline.jobs import JobStore, run_job
-from benchmark.pipeline.versions import VersionChangeError, check_resume, job_version_sets
+from benchmark.app.pipeline.jobs import JobStore, run_job
+from benchmark.app.pipeline.versions import VersionChangeError, check_resume, job_version_sets
 from benchmark.provenance import TRACKED, provenance, versions
 from reports.versions import header_line, mix_warning
 
@@ -91,7 +91,7 @@ def test_the_report_header_names_the_versions_and_warns_about_a_mix(tmp_path):
 
 
 def test_bench_refuses_to_resume_a_run_made_with_other_versions(tmp_path):
-    from benchmark.pipeline import build_plan, get_profile
+    from benchmark.app.pipeline import build_plan, get_profile
 
     job = build_plan(get_profile("smoke")).jobs[0]
     store = JobStore(tmp_path / "run")

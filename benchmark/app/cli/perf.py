@@ -28,7 +28,7 @@ def run(args) -> int:
     import os
 
     os.environ.setdefault("OMP_NUM_THREADS", "1")
-    from benchmark.perf import run_probes
+    from benchmark.app.perf import run_probes
 
     res = run_probes(args.only.split(",") if args.only else None, log=lambda m: print(m, file=sys.stderr))
     if args.out:

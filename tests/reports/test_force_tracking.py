@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from policies.force_tracking import aggregate_tracking, force_tracking_stats
+from reports.force_tracking import aggregate_tracking, force_tracking_stats
 
 
 def test_perfect_tracking_has_r_one_and_zero_error():

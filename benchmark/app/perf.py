@@ -126,23 +126,47 @@ def oracle_real_time_factor() -> dict:
     return out
 
 
-def _optional(module: str, fn: str) -> Callable[[], dict]:
+def _optional(load: Callable[[], Callable[[], dict]], what: str) -> Callable[[], dict]:
+    """A probe whose package may be missing: ``load()`` imports and returns the probe function."""
     def run():
-        import importlib
-
         try:
-            mod = importlib.import_module(module)
+            fn = load()
         except ImportError as exc:
-            return {"skipped": f"{module} not available: {exc}"}
-        return getattr(mod, fn)()
+            return {"skipped": f"{what} not available: {exc}"}
+        return fn()
     return run
 
 
-PROBES["inpainters"] = _optional("benchmark.preprocess.perf", "perf_inpainters")
-PROBES["retargeting"] = _optional("retargeting.perf", "perf_retargeting")
-PROBES["policy"] = _optional("policies.perf", "perf_policy")
-PROBES["collection"] = _optional("collectors.perf", "perf_collection")
-PROBES["executors"] = _optional("benchmark.pipeline.perf", "perf_executors")
+def _inpainters():
+    from benchmark.preprocess.perf import perf_inpainters
+    return perf_inpainters
+
+
+def _retargeting():
+    from retargeting.perf import perf_retargeting
+    return perf_retargeting
+
+
+def _policy():
+    from policies.perf import perf_policy
+    return perf_policy
+
+
+def _collection():
+    from collectors.perf import perf_collection
+    return perf_collection
+
+
+def _executors():
+    from benchmark.app.pipeline.perf import perf_executors
+    return perf_executors
+
+
+PROBES["inpainters"] = _optional(_inpainters, "inpainting")
+PROBES["retargeting"] = _optional(_retargeting, "retargeting")
+PROBES["policy"] = _optional(_policy, "policies")
+PROBES["collection"] = _optional(_collection, "collectors")
+PROBES["executors"] = _optional(_executors, "executors")
 
 
 def run_probes(names: list[str] | None = None, log=print) -> dict:
@@ -159,5 +183,7 @@ def run_probes(names: list[str] | None = None, log=print) -> dict:
         except Exception as exc:  # noqa: BLE001 - a failing probe is reported, the others still run
             out[name] = {"error": f"{type(exc).__name__}: {exc}"}
         out[name]["_probe_s"] = time.perf_counter() - t
-    out["_machine"] = {"cpus": os.cpu_count(), "mujoco": mujoco.__version__}
+    from benchmark.provenance import provenance
+
+    out["_machine"] = {"cpus": os.cpu_count(), **provenance()}
     return out

@@ -22,8 +22,8 @@ def run(args) -> int:
     import sys
     from pathlib import Path
 
+    from benchmark.app.pipeline.profiles import get_profile
     from benchmark.dataset import EpisodeStore
-    from benchmark.pipeline.profiles import get_profile
     from policies.diffusion.configuration import make_config
     from policies.trainer import Trainer
     from policies.variants import get_variant

@@ -1,6 +1,6 @@
 """The stage functions: collect -> preprocess (and inpainting quality) -> train -> evaluate.
 
-Each is ``fn(params, inputs, work_dir) -> result`` (see :mod:`benchmark.pipeline.jobs`): it reads
+Each is ``fn(params, inputs, work_dir) -> result`` (see :mod:`benchmark.app.pipeline.jobs`): it reads
 only its parameters and its inputs' folders, and writes only into ``work_dir``.
 """
 

@@ -12,7 +12,7 @@ file) each stage was defined in, and executors pass that along with every job, s
 (a fresh local process or a Ray worker on another node) imports the defining module before running
 a job of a kind it does not know yet. Stages defined outside the package therefore need nothing
 more than living in an importable module or a ``.py`` file reachable at the same path on the
-workers; the package's own stages (:mod:`benchmark.pipeline.stages`) are imported by the executors.
+workers; the package's own stages (:mod:`benchmark.app.pipeline.stages`) are imported by the executors.
 """
 
 from __future__ import annotations
@@ -83,7 +83,7 @@ def _import_source(name: str, file: str | None) -> None:
 def load_stage(kind: str, source: tuple[str, str | None] | None = None) -> Callable[..., dict]:
     """The stage function of ``kind``, importing ``source`` (see :func:`stage_source`) when this
     process does not know it yet. (The package's own stages are registered by the executors, which
-    import :mod:`benchmark.pipeline.stages`; this module imports no stage.)"""
+    import :mod:`benchmark.app.pipeline.stages`; this module imports no stage.)"""
     if kind not in STAGES and source:
         _import_source(*source)
     if kind not in STAGES:

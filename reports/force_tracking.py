@@ -21,7 +21,8 @@ import numpy as np
 THUMB = 0
 
 
-def _pearson(x: np.ndarray, y: np.ndarray) -> float:
+def pearson(x: np.ndarray, y: np.ndarray) -> float:
+    """Pearson r; NaN with fewer than 3 samples or a constant side."""
     if len(x) < 3:
         return float("nan")
     dx, dy = x - x.mean(), y - y.mean()
@@ -32,7 +33,7 @@ def _pearson(x: np.ndarray, y: np.ndarray) -> float:
 def _pair(p: np.ndarray, s: np.ndarray) -> dict:
     return {
         "n": int(len(p)),
-        "r": _pearson(p, s),
+        "r": pearson(p, s),
         "mae": float(np.abs(p - s).mean()) if len(p) else float("nan"),
         "mean_predicted": float(p.mean()) if len(p) else float("nan"),
         "mean_sensed": float(s.mean()) if len(s) else float("nan"),

@@ -25,8 +25,8 @@ def add_arguments(p) -> None:
 def run(args) -> int:
     import signal
 
-    from benchmark.pipeline import run_bench
-    from benchmark.pipeline.bench import make_executor
+    from benchmark.app.pipeline import run_bench
+    from benchmark.app.pipeline.bench import make_executor
 
     def _terminate(signum, frame):   # `kill PID` stops the workers too, like Ctrl-C (finished jobs stay)
         raise KeyboardInterrupt(f"signal {signum}")

@@ -1,6 +1,6 @@
 """Run the benchmark's job graph on a Ray cluster: ``kinedex-bench bench --executor ray --address auto``.
 
-The scheduler is the local executor's (:func:`benchmark.pipeline.executors.schedule`); only where the
+The scheduler is the local executor's (:func:`benchmark.app.pipeline.executors.schedule`); only where the
 jobs run differs. Every ready job becomes a Ray task asking for ``num_cpus = job.resources["cpu"]``
 and, when the cluster has GPUs, ``num_gpus = job.resources["gpu"]`` (training). A task whose worker
 dies (killed, out of memory, node lost) is retried by Ray up to ``max_retries`` times; a task whose

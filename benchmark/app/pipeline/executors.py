@@ -4,7 +4,7 @@ There is one scheduler (:func:`schedule`): it reuses committed jobs, starts ever
 dependencies are done, marks the dependents of a failed job skipped while the rest goes on, and
 retries a job whose worker died (killed, out of memory) up to a bound. Where jobs run is a
 :class:`Backend`: worker processes on this machine (:class:`LocalExecutor`) or Ray tasks on a
-cluster (:class:`benchmark.pipeline.ray_executor.RayExecutor`). Both write into the same
+cluster (:class:`benchmark.app.pipeline.ray_executor.RayExecutor`). Both write into the same
 content-addressed run directory, so a run started with one can be finished with the other.
 """
 

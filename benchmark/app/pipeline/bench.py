@@ -30,7 +30,7 @@ def run_bench(profile: str = "quick", out: str | Path | None = None, workers: in
               **profile_overrides) -> dict:
     """Run the profile's plan (or, with ``only``, the jobs of those stages and their inputs) and
     build the report from whatever has finished. A run directory whose finished jobs were made with
-    other package versions is refused (:class:`~benchmark.pipeline.versions.VersionChangeError`)
+    other package versions is refused (:class:`~benchmark.app.pipeline.versions.VersionChangeError`)
     unless ``allow_version_change``."""
     prof = get_profile(profile)
     if profile_overrides:
