@@ -36,8 +36,7 @@ class KinedexEnv(gym.Env):
                                                   scene=scene or SceneConfig()))
         self.render_mode = render_mode
         spec = self.world.hand
-        lo = np.concatenate([[-1.5] * 3, [-np.pi] * 3, [a.lower for a in spec.actuators], [0.0] * 5])
-        hi = np.concatenate([[1.5] * 3, [np.pi] * 3, [a.upper for a in spec.actuators], [30.0] * 5])
+        lo, hi = spec.action_bounds()
         self.action_space = spaces.Box(lo.astype(np.float32), hi.astype(np.float32), dtype=np.float32)
         obs = {
             "tactile": spaces.Box(-np.inf, np.inf, (5, N_TAXELS, 3), np.float32),

@@ -29,7 +29,7 @@ class OracleResult:
 
 def command_to_action(env, cmd) -> np.ndarray:
     arm = env.world.arm
-    return np.concatenate([cmd.pos, arm.pose_to_vec(cmd.pos, cmd.rot)[3:], cmd.hand, cmd.forces])
+    return env.world.hand.join_action(cmd.pos, arm.pose_to_vec(cmd.pos, cmd.rot)[3:], cmd.hand, cmd.forces)
 
 
 def run_oracle(env, seed: int, cfg: RunnerConfig | None = None, recorder=None, scene_edit=None,
@@ -77,14 +77,14 @@ def replay_measured_positions(env, seed: int, result: OracleResult) -> tuple[str
     the joint positions it *measured* and the force targets zeroed (what a position replay of
     kinesthetic data does); after the recording ends its last action is held until the episode
     ends. Returns the final status and the fingertip normal forces of every step (T', 5)."""
-    n = env.hand.n_act
+    hand = env.hand
     env.reset(seed=seed)
     forces, t = [], 0
     while True:
         i = min(t, len(result.actions) - 1)
         a = result.actions[i].copy()
-        a[6:6 + n] = result.measured_hand[i]
-        a[-5:] = 0.0
+        a[hand.hand_slice] = result.measured_hand[i]
+        a[hand.force_slice] = 0.0
         obs, _, terminated, truncated, info = env.step(a)
         forces.append(obs["fingertip_force"][:, 0].copy())
         t += 1

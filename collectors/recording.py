@@ -157,7 +157,7 @@ class Recorder:
         ee = np.stack(self.frames["ee_pose"]).astype(np.float64)
         hand = np.stack(self.hand_ctrl)
         f = np.stack(self.frames["fingertip_force"])[:, :, 0].astype(np.float64)
-        a = np.concatenate([ee, hand, f], axis=1)
+        a = self.env.world.hand.join_action(ee[:, :3], ee[:, 3:], hand, f)
         return np.concatenate([a[1:], a[-1:]], axis=0).astype(np.float32)
 
 

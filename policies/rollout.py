@@ -26,6 +26,15 @@ from .ensembling import TemporalEnsembler
 from .variants import Variant, get_variant
 
 
+def _force_slice(env, n_force_dims: int) -> slice:
+    """Where an action holds the fingertip force targets: the hand's layout for a benchmark env
+    (:meth:`benchmark.sim.robots.HandSpec.force_slice`), else the last ``n_force_dims`` dims."""
+    try:
+        return env.unwrapped.world.hand.force_slice
+    except AttributeError:
+        return slice(-n_force_dims, None)
+
+
 def _sensed(force) -> np.ndarray:
     f = np.asarray(force, dtype=np.float32)
     return np.linalg.norm(f, axis=-1) if f.ndim == 2 else f.reshape(-1)
@@ -38,6 +47,7 @@ class _Trial:
                  n_action_steps: int, n_force_dims: int, record: Sequence[str] = ()):
         self.env, self.seed, self.ensembler = env, int(seed), ensembler
         self.n_action_steps, self.n_force_dims = n_action_steps, n_force_dims
+        self.force_slice = _force_slice(env, n_force_dims)
         if ensembler is not None:
             ensembler.reset()
         obs, _info = env.reset(seed=self.seed)
@@ -85,7 +95,7 @@ class _Trial:
             "failure_reason": reason,
             "steps": int(len(self.actions)),
             "duration_s": self.duration_s,
-            "predicted_force": acts[:, -k:] if len(self.actions) else np.zeros((0, k), np.float32),
+            "predicted_force": acts[:, self.force_slice] if len(self.actions) else np.zeros((0, k), np.float32),
             "sensed_force": np.stack(self.sensed) if self.sensed else np.zeros((0, k), np.float32),
             "actions": acts,
             "seed": self.seed,

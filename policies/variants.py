@@ -41,14 +41,17 @@ class Variant:
 
 VARIANTS: Registry[Variant] = Registry("variant", group="kinedex_bench.variants")
 
-for _v in (
+_BUILTIN = (
     Variant("full", description="KineDex: tactile input, inpainted frames, force control"),
     Variant("no_force_control", force_control=False, reuses_checkpoint_of="full",
             description="the full policy executed without force control"),
     Variant("no_tactile", use_tactile=False, description="no tactile input"),
     Variant("no_inpainting", inpainting=False, description="trained on raw, un-inpainted frames"),
-):  # fmt: skip
+)  # fmt: skip
+for _v in _BUILTIN:
     VARIANTS.register(_v.name, _v)
+#: the built-in variants' names, in the order profiles run them
+BUILTIN_VARIANTS: tuple[str, ...] = tuple(v.name for v in _BUILTIN)
 
 
 def get_variant(variant: str | Variant) -> Variant:

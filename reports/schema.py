@@ -28,8 +28,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from reports.paper import VARIANT_LABELS
+
 STUDIES: tuple[str, ...] = ("collection", "policy", "teleop_vs_kinesthetic", "sweep")
-VARIANTS: tuple[str, ...] = ("full", "no_force_control", "no_tactile", "no_inpainting")
+#: the paper's variants in its table's order (reports import no actor: the implementation's registry is
+#: policies.variants; a plugin variant sorts after these, by name)
+VARIANTS: tuple[str, ...] = tuple(VARIANT_LABELS)
 COLLECTORS: tuple[str, ...] = ("kinesthetic", "teleop")
 FINGERS: tuple[str, ...] = ("thumb", "index", "middle", "ring", "pinky")
 

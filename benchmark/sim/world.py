@@ -134,8 +134,7 @@ class World:
                              f"(6 EE pose + {self.hand.n_act} hand targets + 5 fingertip forces), got {a.shape}")
         if not np.all(np.isfinite(a)):
             raise ValueError(f"action contains NaN or inf at indices {np.flatnonzero(~np.isfinite(a)).tolist()}")
-        n = self.hand.n_act
-        return a[:3], a[3:6], a[6:6 + n], a[6 + n:]
+        return self.hand.split_action(a)
 
     def step(self, action) -> str:
         """Apply one policy action and advance 0.1 s. Returns 'running', 'success' or a failure reason."""

@@ -14,11 +14,12 @@ import dataclasses
 from dataclasses import dataclass, field
 
 from benchmark.registry import Registry
+from policies.variants import BUILTIN_VARIANTS
 
 NINE_TASKS = ("bottle_picking", "cup_picking", "egg_picking", "cap_twisting", "nut_tightening", "peg_insertion",
               "charger_plugging", "toothpaste_squeezing", "syringe_pressing")
 COLLECTION_TASKS = ("bottle_picking", "cup_picking", "cap_twisting", "charger_plugging", "syringe_pressing")
-VARIANTS = ("full", "no_force_control", "no_tactile", "no_inpainting")
+VARIANTS = BUILTIN_VARIANTS     # every built-in variant (policies.variants)
 
 
 @dataclass(frozen=True)

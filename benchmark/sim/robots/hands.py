@@ -73,10 +73,36 @@ class HandSpec:
     def n_act(self) -> int:
         return len(self.actuators)
 
+    # -- the action layout, known here alone: [tcp position 3 | rotation vector 3 | hand actuator
+    #    targets n_act | fingertip normal forces 5 (FINGERS order)]
     @property
     def action_dim(self) -> int:
         """6 EE pose + hand actuators + 5 fingertip normal forces."""
         return 6 + self.n_act + len(FINGERS)
+
+    @property
+    def hand_slice(self) -> slice:
+        return slice(6, 6 + self.n_act)
+
+    @property
+    def force_slice(self) -> slice:
+        return slice(6 + self.n_act, self.action_dim)
+
+    def split_action(self, a: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(position (3,), rotation vector (3,), hand targets (n_act,), forces (5,)) of an action (..., A)."""
+        return a[..., :3], a[..., 3:6], a[..., self.hand_slice], a[..., self.force_slice]
+
+    def join_action(self, pos, rotvec, hand, forces) -> np.ndarray:
+        """The action (..., A) of its parts (the inverse of :meth:`split_action`)."""
+        return np.concatenate([np.asarray(x, dtype=np.float64) for x in (pos, rotvec, hand, forces)], axis=-1)
+
+    def action_bounds(self, reach_m: float = 1.5, max_force_n: float = 30.0) -> tuple[np.ndarray, np.ndarray]:
+        """(low, high) of the action space: tcp within ``reach_m`` of the base, rotation vector
+        components in [-pi, pi], the actuators' ranges, forces in [0, ``max_force_n``]."""
+        lo = self.join_action([-reach_m] * 3, [-np.pi] * 3, [a.lower for a in self.actuators], [0.0] * len(FINGERS))
+        hi = self.join_action([reach_m] * 3, [np.pi] * 3, [a.upper for a in self.actuators],
+                              [max_force_n] * len(FINGERS))
+        return lo, hi
 
     @property
     def urdf_name(self) -> str:
