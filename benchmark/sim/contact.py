@@ -5,7 +5,7 @@ a reference (the same kinds, or anything when None) and reports up to ``num`` of
 each as the fields its ``data`` bits select (MuJoCo's order: found, force (3, contact frame:
 normal first), torque, dist, pos, normal, tangent). With ``reduce`` it reports the strongest
 contacts first (``MAXFORCE``), the nearest (``MINDIST``), or one net wrench (``NETFORCE``). Reading
-it is a slice of ``data.sensordata``, cheap enough for every physics step (STACK_NOTES: ~2-3 µs per
+it is a slice of ``data.sensordata``, cheap enough for every physics step (docs/stack_notes.md: ~2-3 µs per
 sensor, against ~0.35 ms for a Python loop over ``data.contact``).
 
 The sign of the reported normal depends on which side of the contact the object is, so the

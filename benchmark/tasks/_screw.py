@@ -2,7 +2,7 @@
 and a slide on the same axis tied by a stiff joint equality, and the regrasp-twist cycle of a
 skill (grasp, turn the wrist about the vertical = Panda joint 7, release, turn back).
 
-Thread (STACK_NOTES.md, "Screw coupling"): ``slide = polycoef[0] + polycoef[1] * hinge`` with
+Thread (docs/stack_notes.md, "Screw coupling"): ``slide = polycoef[0] + polycoef[1] * hinge`` with
 ``polycoef[1] = lead / 2 pi``; ``solref = (0.004, 1)`` and a stiff impedance keep the pitch
 within 2 %. Such a coupling is stiff axially but, by the lead, very soft in rotation: its torque
 against a turn that the axial motion cannot follow is ``(lead / 2 pi)^2 k_axial`` (about
@@ -10,7 +10,7 @@ against a turn that the axial motion cannot follow is ``(lead / 2 pi)^2 k_axial`
 Stops along the thread (the closed cap, the seated nut) are therefore hinge limits.
 ``data.eq_active[eq] = 0`` releases the thread at run time (the cap at the top of its thread).
 Thread friction is dry friction on the hinge (``frictionloss``) with the
-stiff friction constraint of STACK_NOTES.md ("Dry friction on a slide") so that a sub-threshold
+stiff friction constraint of docs/stack_notes.md ("Dry friction on a slide") so that a sub-threshold
 torque does not creep.
 """
 

@@ -17,7 +17,7 @@ from benchmark.sim.geometry import axis_angle_mat, mat_to_quat
 from .base import Pose
 from .common import GEOM, add_geom
 
-#: dry friction that holds below its threshold and slides above it (STACK_NOTES.md, "Dry friction
+#: dry friction that holds below its threshold and slides above it (docs/stack_notes.md, "Dry friction
 #: on a slide"): a stiff friction constraint; the joint also needs some armature
 FRICTION_SOLREF = (0.004, 1.0)
 FRICTION_SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)
@@ -66,7 +66,7 @@ def plate_with_holes(body, name: str, x_half: float, y_half: float, z_lo: float,
 
 
 def dry_friction(joint, force: float, armature: float) -> None:
-    """Coulomb friction ``force`` (N or N m) on ``joint`` that holds still below it (STACK_NOTES.md)."""
+    """Coulomb friction ``force`` (N or N m) on ``joint`` that holds still below it (docs/stack_notes.md)."""
     joint.frictionloss = force
     joint.armature = armature
     joint.solref_friction = list(FRICTION_SOLREF)

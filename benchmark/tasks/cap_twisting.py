@@ -7,7 +7,7 @@ could not) but do not hold the bottle down: pulled up (by the cap, while the thr
 it) it comes out and falls (``bottle_dropped``); a side push jams it in the socket at a small
 tilt. The cap is a child of the bottle on a vertical hinge and slide tied as a right-hand screw
 (``_screw.add_screw``: counter-clockwise seen from above raises it by the lead per turn) with the
-sim cap's thread friction torque as hinge ``frictionloss`` (0.3 N m, OPERATOR_MODEL.md); closed,
+sim cap's thread friction torque as hinge ``frictionloss`` (0.3 N m, docs/operator_model.md); closed,
 it sits on a hinge limit (it cannot be tightened further). At the top of the thread
 (``thread_turns`` of unscrewing) the thread lets go (``data.eq_active`` = 0) and the cap is free
 to be lifted along the bottle's axis.
@@ -49,7 +49,7 @@ class CapTwistingParams(TaskParams):
     cap_skirt: float = 0.012             # m, cap skirt below the mouth on the finish (estimate)
     cap_mass: float = 0.004              # kg, PP closure (estimate, 2-5 g)
     cap_friction: float = 1.0            # knurled cap vs skin (estimate, 0.6-1.2)
-    thread_torque: float = 0.3           # N m, thread friction torque of the sim cap (OPERATOR_MODEL.md)
+    thread_torque: float = 0.3           # N m, thread friction torque of the sim cap (docs/operator_model.md)
     thread_lead: float = 0.003           # m per turn (estimate, 2.5-3.5 mm for 28-38 mm PET finishes)
     thread_turns: float = 1.25           # turns from closed to off (estimate, 1-1.5)
     holder_clearance: float = 0.0015     # m, socket clearance per side (estimate)

@@ -9,8 +9,8 @@ slot (``lead_in``: boxes turned about the slot edges), so a prong enters only wh
 with its slot to within the clearance plus the lead-in, in position and yaw. Inside each slot,
 ``entry_depth`` below the face, sits the slot's contact spring, modelled as a block on a
 vertical slide with dry friction (``frictionloss`` with the stiff friction constraint of
-STACK_NOTES.md): the prong tip lands on it and has to push it down, so going deeper takes half
-the ``insertion_force`` per prong, 10 N in all (OPERATOR_MODEL.md, USB Type-C figures as a
+docs/stack_notes.md): the prong tip lands on it and has to push it down, so going deeper takes half
+the ``insertion_force`` per prong, 10 N in all (docs/operator_model.md, USB Type-C figures as a
 proxy, range 5-20 N). Below that force nothing moves; above it the
 prongs slide in. The force reaches the prongs only through the pads' friction on the housing,
 so the grip force sets how hard the charger can be pushed before it slips up in the fingers.
@@ -69,7 +69,7 @@ HARD = (0.004, 1.0)
 
 @dataclass
 class ChargerPluggingParams(TaskParams):
-    insertion_force: float = 10.0        # N, total force to push both prongs in (OPERATOR_MODEL.md, 5-20)
+    insertion_force: float = 10.0        # N, total force to push both prongs in (docs/operator_model.md, 5-20)
     housing_half: tuple = (0.013, 0.020, 0.020)   # m, half sizes of the charger body (26x40x40 mm, estimate)
     mass: float = 0.06                   # kg, a 20 W USB-C wall charger (estimate, 50-80 g)
     prong_width: float = 0.0063          # m, blade width (NEMA 1-15)

@@ -50,7 +50,7 @@ class CupPickingParams(TaskParams):
     n_staves: int = 12              # wall panels (discretisation, not a physical parameter)
     wall_thickness: float = 0.003   # m, collision thickness of a panel (the paper is ~0.3 mm)
     crush_force: float = 3.0        # N, total lateral squeeze that buckles the cup: 3 N (2-5) [EST],
-    #                                 OPERATOR_MODEL.md (test method GB/T 27590-2022, no limit value
+    #                                 docs/operator_model.md (test method GB/T 27590-2022, no limit value
     #                                 found); read as the sum of the normal forces of all hand contacts
     wall_stiffness: float = 500.0   # N/m, radial stiffness of one intact panel, estimate (200-800:
     #                                 a squeeze near the buckling force dents the wall a few mm)

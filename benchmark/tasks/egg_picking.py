@@ -46,7 +46,7 @@ class EggPickingParams(TaskParams):
     breadth: float = 0.043          # m, equatorial diameter of a large egg (42-45 mm), estimate
     length: float = 0.057           # m, long axis (55-60 mm), estimate
     crack_force: float = 20.0       # N, per-contact (fingertip/point) load that cracks the shell:
-    #                                 20 N (10-30) [EST], OPERATOR_MODEL.md
+    #                                 20 N (10-30) [EST], docs/operator_model.md
     friction: float = 0.5           # eggshell on ceramic, estimate (0.4-0.6); the pads use their own 1.0
     # -- the egg cups (fixed to the table: a holder tray)
     ring_radius: float = 0.0155     # m, seat ring radius to the tube centre, estimate for an egg cup

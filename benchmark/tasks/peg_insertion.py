@@ -2,7 +2,7 @@
 
 Mechanism. Four free cylindrical pegs stand on a tray. The board, clamped to the table, is built
 from boxes around four square holes whose half-width is the peg radius plus ``clearance`` (1.5 mm
-on the radius, OPERATOR_MODEL.md; ManiSkill's PegInsertionSide uses 3 mm), so a peg only goes in
+on the radius, docs/operator_model.md; ManiSkill's PegInsertionSide uses 3 mm), so a peg only goes in
 when it is brought over the hole within the clearance and upright; the holes go down to the
 table (``hole_depth`` deep). The pegs are carried in a pinch, held by friction only: the grip
 force sets how much load the pads can hold before the peg slips out (weight, the jerk of the
@@ -38,7 +38,7 @@ class PegInsertionParams(TaskParams):
     peg_length: float = 0.08             # m (estimate; ManiSkill samples 85-125 mm)
     peg_density: float = 2700.0          # kg/m^3, machined aluminium pegs (68 g each)
     peg_friction: float = 0.8            # anodised aluminium vs fingertip pad / wood (estimate 0.5-1.0)
-    clearance: float = 0.0015            # m on the radius (OPERATOR_MODEL.md)
+    clearance: float = 0.0015            # m on the radius (docs/operator_model.md)
     hole_depth: float = 0.04             # m, board thickness: holes go through to the table (estimate)
     hole_spacing: float = 0.06           # m, centre distance of the holes along the board (estimate)
     slot_spacing: float = 0.06           # m, distance of the pegs on the tray (estimate)

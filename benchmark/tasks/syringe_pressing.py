@@ -3,8 +3,8 @@ with the thumb while the fingers hold the barrel.
 
 Mechanism. The barrel is a free body (a 20 ml syringe: 19 mm bore, 21 mm outside, estimate);
 the plunger is a child body on a slide along the barrel's axis with the ISO 7886-1 break-loose /
-glide force as dry friction (``frictionloss`` 4 N, OPERATOR_MODEL.md, range 2-10 N; armature,
-``solreffriction`` and ``solimpfriction`` as STACK_NOTES.md "Dry friction on a slide", so a
+glide force as dry friction (``frictionloss`` 4 N, docs/operator_model.md, range 2-10 N; armature,
+``solreffriction`` and ``solimpfriction`` as docs/stack_notes.md "Dry friction on a slide", so a
 push below the threshold does not creep) and a small viscous term for the water leaving the
 nozzle. The water expelled is the plunger travel times the bore area (a task scalar).
 
@@ -59,7 +59,7 @@ AXIS_BELOW = 0.014       # m, syringe axis below the tcp
 
 @dataclass
 class SyringePressingParams(TaskParams):
-    break_loose: float = 4.0             # N, plunger break-loose/glide force (OPERATOR_MODEL.md, 2-10; ISO 7886-1 E)
+    break_loose: float = 4.0             # N, plunger break-loose/glide force (docs/operator_model.md, 2-10)
     nozzle_damping: float = 60.0         # N s/m, water through the luer tip (orifice estimate, 20-120)
     bore: float = 0.0095                 # m, barrel inner radius (20 ml syringe, estimate)
     barrel_radius: float = 0.0105        # m, barrel outer radius (20 ml syringe)

@@ -12,7 +12,7 @@ Mechanism.
   thumb's contact on the tab, so the thumb has to *push*: ~3 N at the 3.2 cm tab.
 - Paste: the squeeze is half the sum of the normal forces the hand's contacts exert on the tube
   body (a native contact sensor, tube body vs the hand, read as a slice of ``sensordata``). Above
-  ``squeeze_threshold`` (8 N grip, OPERATOR_MODEL.md, range 5-20) and with the lid open, paste
+  ``squeeze_threshold`` (8 N grip, docs/operator_model.md, range 5-20) and with the lid open, paste
   flows at ``flow_gain * (squeeze - threshold)`` (a Bingham-plastic paste: no flow below the yield
   pressure, flow growing with the excess). The flow is delivered as pre-allocated paste blobs
   (free spheres parked out of sight with gravity compensated), released one by one at the
@@ -75,7 +75,7 @@ PINCH_PITCH, PINCH_AHEAD, PINCH_BELOW = np.radians(35.0), 0.008, 0.010
 
 @dataclass
 class ToothpasteSqueezingParams(TaskParams):
-    squeeze_threshold: float = 8.0       # N, grip needed to extrude (OPERATOR_MODEL.md, 5-20)
+    squeeze_threshold: float = 8.0       # N, grip needed to extrude (docs/operator_model.md, 5-20)
     flow_gain: float = 0.1               # ml/s per N above the threshold (estimate, 0.05-0.2)
     cap_snap_torque: float = 0.1         # N m, snap-fit release torque (estimate: ~3 N on the tab, 2-5 N)
     hinge_spring: float = 0.004          # N m/rad, living hinge towards open (estimate)

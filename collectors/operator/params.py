@@ -1,5 +1,5 @@
 """Every parameter of the simulated human operator: one dataclass, each field with its unit, its
-default and the source of the default (``/work/shared/OPERATOR_MODEL.md``).
+default and the source of the default (``docs/operator_model.md``).
 
 Tags in ``source``: ``[R]`` recalled published value (check the primary source), ``[EST]`` estimate
 without a published figure, given with the range it was taken from; estimates sit at the middle
