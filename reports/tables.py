@@ -3,7 +3,7 @@
 Every table function takes the trials table (or a side table) and, optionally, what the run
 planned (an :class:`~reports.schema.Expected`, a :class:`~reports.schema.StudyPlan` or a plain
 ``expected.json``-style dict). Cells are preformatted strings, so the renderers
-(:func:`to_markdown`, :func:`to_latex`, :func:`to_csv`, :func:`to_html`) only lay them out.
+(:mod:`reports.render`: Markdown, LaTeX, CSV, HTML) only lay them out.
 
 Conventions:
 
@@ -17,11 +17,9 @@ Conventions:
 
 from __future__ import annotations
 
-import html
 import itertools
 import math
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -633,99 +631,3 @@ def _contact_tracking(trs, threshold, stats_fn, aggregate_fn) -> dict:
     agg = aggregate_fn([stats_fn(tr.predicted, tr.sensed, threshold) for tr in trs])["thumb"]
     return {"thumb r (contact)": f"{_fmt(agg['r_mean'], '.2f')} ({agg['trials_with_r']}/{agg['trials']})",
             "thumb MAE N (contact)": _fmt(agg["mae"], ".2f"), "contact steps": str(agg["samples"])}
-
-
-# --------------------------------------------------------------------------------------------
-# renderers
-# --------------------------------------------------------------------------------------------
-def _text(x) -> str:
-    if x is None or (isinstance(x, float) and math.isnan(x)):
-        return ""
-    return str(x)
-
-
-def to_markdown(df: pd.DataFrame) -> str:
-    """GitHub-flavoured Markdown table (no dependency on ``tabulate``)."""
-    cols = [str(c) for c in df.columns]
-
-    def esc(s: str) -> str:
-        return s.replace("|", r"\|").replace("\n", " ")
-
-    lines = ["| " + " | ".join(esc(c) for c in cols) + " |", "|" + "|".join("---" for _ in cols) + "|"]
-    for row in df.itertuples(index=False):
-        lines.append("| " + " | ".join(esc(_text(x)) for x in row) + " |")
-    return "\n".join(lines)
-
-
-_LATEX_SPECIAL = {
-    "\\": r"\textbackslash{}",
-    "&": r"\&",
-    "%": r"\%",
-    "$": r"\$",
-    "#": r"\#",
-    "_": r"\_",
-    "{": r"\{",
-    "}": r"\}",
-    "~": r"\textasciitilde{}",
-    "^": r"\textasciicircum{}",
-    "–": "--",
-    "—": "---",
-    "≈": r"$\approx$",
-    "<": r"$<$",
-    ">": r"$>$",
-    "×": r"$\times$",
-    "†": r"\dag{}",
-}
-
-
-def latex_escape(s) -> str:
-    return "".join(_LATEX_SPECIAL.get(ch, ch) for ch in _text(s))
-
-
-def to_latex(df: pd.DataFrame, caption: str | None = None, label: str | None = None) -> str:
-    """A booktabs ``table`` environment with every cell escaped (underscores become ``\\_``)."""
-    caption = df.attrs.get("title") if caption is None else caption
-    spec = "l" * len(df.columns)
-    lines = [r"\begin{table}[htbp]", r"\centering", r"\small"]
-    if caption:
-        lines.append(r"\caption{" + latex_escape(caption) + "}")
-    if label:
-        lines.append(r"\label{" + label + "}")
-    lines += [
-        r"\begin{tabular}{" + spec + "}",
-        r"\toprule",
-        " & ".join(latex_escape(c) for c in df.columns) + r" \\",
-        r"\midrule",
-    ]
-    for row in df.itertuples(index=False):
-        lines.append(" & ".join(latex_escape(x) for x in row) + r" \\")
-    lines += [r"\bottomrule", r"\end{tabular}"]
-    for note in df.attrs.get("notes", []):
-        lines.append(r"\par\footnotesize " + latex_escape(note))
-    lines.append(r"\end{table}")
-    return "\n".join(lines) + "\n"
-
-
-def to_csv(df: pd.DataFrame, path: str | Path | None = None) -> str:
-    """CSV text of the table (also written to ``path`` when given)."""
-    text = df.to_csv(index=False)
-    if path is not None:
-        Path(path).write_text(text)
-    return text
-
-
-def to_html(df: pd.DataFrame) -> str:
-    """A plain ``<table>``; cells reading "missing" get class ``missing``."""
-    head = "".join(f"<th>{html.escape(str(c))}</th>" for c in df.columns)
-    body = []
-    for row in df.itertuples(index=False):
-        cells = []
-        for x in row:
-            t = _text(x)
-            cls = ' class="missing"' if t == MISSING else ""
-            cells.append(f"<td{cls}>{html.escape(t)}</td>")
-        body.append("<tr>" + "".join(cells) + "</tr>")
-    return f"<table>\n<thead><tr>{head}</tr></thead>\n<tbody>\n" + "\n".join(body) + "\n</tbody>\n</table>"
-
-
-RENDERERS = {"md": to_markdown, "tex": to_latex, "csv": to_csv, "html": to_html}

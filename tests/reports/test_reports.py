@@ -12,10 +12,11 @@ import pytest
 
 from reports import paper
 from reports.build import build_report, headline_numbers, recompute_from_csv
+from reports.render import latex_escape, to_latex, to_markdown
 from reports.schema import SchemaError, read_trials, validate_trials, write_trials
 from reports.stats import success_summary, wilson_interval
 from reports.synthetic import EXPECTED, make_trials, write_run
-from reports.tables import inference_success_table, latex_escape, sweep_table, to_latex, to_markdown
+from reports.tables import inference_success_table, sweep_table
 
 
 def test_files_exist(built):
