@@ -20,6 +20,7 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
@@ -118,125 +119,122 @@ def _counts(rows: pd.DataFrame, by: list[str]) -> dict[tuple, tuple[int, int]]:
 
 
 # --------------------------------------------------------------------------------------------
-# policy inference: tasks × variants, ours beside the paper's
+# success tables: tasks x (variants | collectors), ours beside the paper's where it has a number
 # --------------------------------------------------------------------------------------------
-def inference_success_table(trials: pd.DataFrame, expected: PlanLike = None) -> pd.DataFrame:
-    """Policy success per task × variant (study ``"policy"``), ours beside the paper's k/20."""
-    title = "Policy inference success (successes/trials, Wilson 95% interval)"
-    plan = resolve_plan(expected, "policy")
-    rows = _study(trials, "policy")
-    if rows.empty:
-        return status_table(title)
-    keys, key_values = _group_keys(rows, ("collector", "hand"), {"collector": plan.collectors})
-    tasks = _ordered(rows["task"].unique(), plan.tasks, key=paper.task_order_key)
-    variants = _ordered(rows["variant"].unique(), plan.variants, key=variant_key)
-    counts = _counts(rows, [*keys, "task", "variant"])
-    out, missing = [], []
-    for combo in itertools.product(*key_values) if keys else [()]:
-        kin = (
-            "collector" not in keys or paper.paper_collector(combo[keys.index("collector")]) == "kinesthetic"
-        )
-        pooled = {v: [0, 0, 0] for v in variants}  # ours k, ours n, paper k over tasks with both
-        for task in tasks:
-            rec = dict(zip(keys, combo))
-            rec["task"] = task
-            for v in variants:
-                pk = paper.paper_policy(task, v) if kin else None
-                if (*combo, task, v) in counts:
-                    n, k = counts[(*combo, task, v)]
-                    rec[f"{v}: ours"] = _cell(k, n, plan.trials_per_cell)
-                    pooled[v][0] += k
-                    pooled[v][1] += n
-                    if pk is not None:
-                        pooled[v][2] += pk
-                else:
-                    rec[f"{v}: ours"] = MISSING
-                    missing.append(
-                        "policy: "
-                        + ", ".join(
-                            f"{c}={x}" for c, x in [*zip(keys, combo), ("task", task), ("variant", v)]
-                        )
-                    )
-                rec[f"{v}: paper"] = f"{pk}/{paper.POLICY_TRIALS}" if pk is not None else NOT_IN_PAPER
-            out.append(rec)
-        rec = dict(zip(keys, combo))
-        rec["task"] = ALL_TASKS_ROW
-        for v in variants:
-            k, n, _ = pooled[v]
-            rec[f"{v}: ours"] = format_success(k, n) if n else MISSING
-            n_paper_tasks = (
-                sum(1 for t in tasks if (*combo, t, v) in counts and paper.paper_policy(t, v) is not None)
-                if kin
-                else 0
-            )
-            rec[f"{v}: paper"] = (
-                f"{pooled[v][2]}/{paper.POLICY_TRIALS * n_paper_tasks}" if n_paper_tasks else NOT_IN_PAPER
-            )
-        out.append(rec)
-    notes = [
-        f"paper: {paper.SOURCE}, XHand, {paper.POLICY_TRIALS} trials per cell, policies trained on "
-        "kinesthetic demonstrations; '—' = not reported",
-        f"'{ALL_TASKS_ROW}' pools the recorded tasks; its paper cell pools the paper's numbers over "
-        "the same tasks",
-        f"hand(s): {', '.join(sorted(rows['hand'].unique()))}; "
-        f"collector(s): {', '.join(sorted(rows['collector'].unique()))}",
-    ]
-    return _finish(pd.DataFrame(out), title, notes, missing)
+@dataclass(frozen=True)
+class SuccessTable:
+    """One success table as data: which study, which column (``variant`` or ``collector``), which
+    other keys split it into row groups when they vary, and the paper's number of a cell (None:
+    the table has no paper columns)."""
+
+    study: str
+    title: str
+    column: str
+    groups: tuple[str, ...]
+    planned_groups: Callable[[StudyPlan], dict]
+    planned_columns: Callable[[StudyPlan], Sequence[str]]
+    column_key: Callable[[str], tuple]
+    notes: Callable[[pd.DataFrame], list[str]]
+    paper: Callable[[str, str], int | None] | None = None
+    paper_trials: int = 0
+    paper_applies: Callable[[dict], bool] = lambda group: True    # e.g. only kinesthetic-trained policies
 
 
-# --------------------------------------------------------------------------------------------
-# demonstration collection
-# --------------------------------------------------------------------------------------------
-def collection_success_table(trials: pd.DataFrame, expected: PlanLike = None) -> pd.DataFrame:
-    """Successful demos / attempts per task × collector, ours beside the paper's k/20."""
-    title = "Demonstration collection success (successful demos/attempts, Wilson 95% interval)"
-    plan = resolve_plan(expected, "collection")
-    rows = _study(trials, "collection")
+def success_table(spec: SuccessTable, trials: pd.DataFrame, expected: PlanLike = None) -> pd.DataFrame:
+    """Successes/trials per task x column (Wilson 95% interval), a pooled 'all tasks' row per group,
+    and the paper's k/N beside each cell when ``spec.paper`` is given; planned cells without trials
+    read ``missing``."""
+    plan = resolve_plan(expected, spec.study)
+    rows = _study(trials, spec.study)
     if rows.empty:
-        return status_table(title)
-    keys, key_values = _group_keys(rows, ("hand",), {})
+        return status_table(spec.title)
+    keys, key_values = _group_keys(rows, spec.groups, spec.planned_groups(plan))
     tasks = _ordered(rows["task"].unique(), plan.tasks, key=paper.task_order_key)
-    collectors = _ordered(rows["collector"].unique(), plan.collectors, key=collector_key)
-    counts = _counts(rows, [*keys, "task", "collector"])
+    cols = _ordered(rows[spec.column].unique(), spec.planned_columns(plan), key=spec.column_key)
+    counts = _counts(rows, [*keys, "task", spec.column])
+    with_paper = spec.paper is not None
+
+    def ours(c):
+        return f"{c}: ours" if with_paper else c
+
     out, missing = [], []
     for combo in itertools.product(*key_values) if keys else [()]:
-        pooled = {c: [0, 0, 0, 0] for c in collectors}
+        group = dict(zip(keys, combo))
+        applies = with_paper and spec.paper_applies(group)
+        pooled = {c: [0, 0, 0, 0] for c in cols}      # ours k, ours n, paper k, tasks with a paper number
         for task in tasks:
-            rec = dict(zip(keys, combo))
-            rec["task"] = task
-            for c in collectors:
-                pk = paper.paper_collection(task, c)
+            rec = {**group, "task": task}
+            for c in cols:
+                pk = spec.paper(task, c) if applies else None
                 if (*combo, task, c) in counts:
                     n, k = counts[(*combo, task, c)]
-                    rec[f"{c}: ours"] = _cell(k, n, plan.trials_per_cell)
-                    pooled[c][0] += k
-                    pooled[c][1] += n
+                    rec[ours(c)] = _cell(k, n, plan.trials_per_cell)
+                    pooled[c][:2] = [pooled[c][0] + k, pooled[c][1] + n]
                     if pk is not None:
                         pooled[c][2] += pk
                         pooled[c][3] += 1
                 else:
-                    rec[f"{c}: ours"] = MISSING
-                    missing.append(
-                        "collection: "
-                        + ", ".join(
-                            f"{a}={b}" for a, b in [*zip(keys, combo), ("task", task), ("collector", c)]
-                        )
-                    )
-                rec[f"{c}: paper"] = f"{pk}/{paper.COLLECTION_TRIALS}" if pk is not None else NOT_IN_PAPER
+                    rec[ours(c)] = MISSING
+                    missing.append(f"{spec.study}: " + ", ".join(
+                        f"{a}={b}" for a, b in [*group.items(), ("task", task), (spec.column, c)]))
+                if with_paper:
+                    rec[f"{c}: paper"] = f"{pk}/{spec.paper_trials}" if pk is not None else NOT_IN_PAPER
             out.append(rec)
-        rec = dict(zip(keys, combo))
-        rec["task"] = ALL_TASKS_ROW
-        for c in collectors:
+        rec = {**group, "task": ALL_TASKS_ROW}
+        for c in cols:
             k, n, pk, pt = pooled[c]
-            rec[f"{c}: ours"] = format_success(k, n) if n else MISSING
-            rec[f"{c}: paper"] = f"{pk}/{paper.COLLECTION_TRIALS * pt}" if pt else NOT_IN_PAPER
+            rec[ours(c)] = format_success(k, n) if n else MISSING
+            if with_paper:
+                rec[f"{c}: paper"] = f"{pk}/{spec.paper_trials * pt}" if pt else NOT_IN_PAPER
         out.append(rec)
-    notes = [
-        f"paper: {paper.SOURCE}, Inspire hand, {paper.COLLECTION_TRIALS} attempts per cell; "
-        "'—' = not reported",
-        f"hand(s): {', '.join(sorted(rows['hand'].unique()))}",
-    ]
-    return _finish(pd.DataFrame(out), title, notes, missing)
+    return _finish(pd.DataFrame(out), spec.title, spec.notes(rows), missing)
+
+
+def _hands(rows: pd.DataFrame) -> str:
+    return ", ".join(sorted(rows["hand"].unique()))
+
+
+POLICY_SUCCESS = SuccessTable(
+    study="policy", title="Policy inference success (successes/trials, Wilson 95% interval)", column="variant",
+    groups=("collector", "hand"), planned_groups=lambda plan: {"collector": plan.collectors},
+    planned_columns=lambda plan: plan.variants, column_key=variant_key,
+    paper=paper.paper_policy, paper_trials=paper.POLICY_TRIALS,
+    paper_applies=lambda g: "collector" not in g or paper.paper_collector(g["collector"]) == "kinesthetic",
+    notes=lambda rows: [
+        f"paper: {paper.SOURCE}, XHand, {paper.POLICY_TRIALS} trials per cell, policies trained on "
+        "kinesthetic demonstrations; '—' = not reported",
+        f"'{ALL_TASKS_ROW}' pools the recorded tasks; its paper cell pools the paper's numbers over the same tasks",
+        f"hand(s): {_hands(rows)}; collector(s): {', '.join(sorted(rows['collector'].unique()))}",
+    ])
+COLLECTION_SUCCESS = SuccessTable(
+    study="collection", title="Demonstration collection success (successful demos/attempts, Wilson 95% interval)",
+    column="collector", groups=("hand",), planned_groups=lambda plan: {},
+    planned_columns=lambda plan: plan.collectors, column_key=collector_key,
+    paper=paper.paper_collection, paper_trials=paper.COLLECTION_TRIALS,
+    notes=lambda rows: [f"paper: {paper.SOURCE}, Inspire hand, {paper.COLLECTION_TRIALS} attempts per cell; "
+                        "'—' = not reported", f"hand(s): {_hands(rows)}"])
+TELEOP_VS_KINESTHETIC = SuccessTable(
+    study="teleop_vs_kinesthetic", title="Policy success by training-data collector (successes/trials, Wilson 95% "
+    "interval)", column="collector", groups=("variant", "hand"), planned_groups=lambda plan: {"variant": plan.variants},
+    planned_columns=lambda plan: plan.collectors, column_key=collector_key,
+    notes=lambda rows: ["columns: the collector whose demonstrations trained the evaluated policy",
+                        f"variant(s): {', '.join(sorted(set(rows['variant']) - {''}) or ['(none)'])}; "
+                        f"hand(s): {_hands(rows)}"])
+
+
+def inference_success_table(trials: pd.DataFrame, expected: PlanLike = None) -> pd.DataFrame:
+    """Policy success per task x variant (study ``"policy"``), ours beside the paper's k/20."""
+    return success_table(POLICY_SUCCESS, trials, expected)
+
+
+def collection_success_table(trials: pd.DataFrame, expected: PlanLike = None) -> pd.DataFrame:
+    """Successful demos / attempts per task x collector, ours beside the paper's k/20."""
+    return success_table(COLLECTION_SUCCESS, trials, expected)
+
+
+def teleop_vs_kinesthetic_table(trials: pd.DataFrame, expected: PlanLike = None) -> pd.DataFrame:
+    """Policy success per task x training-data collector (study ``"teleop_vs_kinesthetic"``)."""
+    return success_table(TELEOP_VS_KINESTHETIC, trials, expected)
 
 
 def _kin_teleop(collectors: Sequence[str]) -> tuple[str | None, str | None]:
@@ -314,52 +312,6 @@ def _ratio(a, b) -> str:
 # --------------------------------------------------------------------------------------------
 # policies trained on teleop vs kinesthetic demonstrations
 # --------------------------------------------------------------------------------------------
-def teleop_vs_kinesthetic_table(trials: pd.DataFrame, expected: PlanLike = None) -> pd.DataFrame:
-    """Policy success per task × training-data collector (study ``"teleop_vs_kinesthetic"``)."""
-    title = "Policy success by training-data collector (successes/trials, Wilson 95% interval)"
-    plan = resolve_plan(expected, "teleop_vs_kinesthetic")
-    rows = _study(trials, "teleop_vs_kinesthetic")
-    if rows.empty:
-        return status_table(title)
-    keys, key_values = _group_keys(rows, ("variant", "hand"), {"variant": plan.variants})
-    tasks = _ordered(rows["task"].unique(), plan.tasks, key=paper.task_order_key)
-    collectors = _ordered(rows["collector"].unique(), plan.collectors, key=collector_key)
-    counts = _counts(rows, [*keys, "task", "collector"])
-    out, missing = [], []
-    for combo in itertools.product(*key_values) if keys else [()]:
-        pooled = {c: [0, 0] for c in collectors}
-        for task in tasks:
-            rec = dict(zip(keys, combo))
-            rec["task"] = task
-            for c in collectors:
-                if (*combo, task, c) in counts:
-                    n, k = counts[(*combo, task, c)]
-                    rec[c] = _cell(k, n, plan.trials_per_cell)
-                    pooled[c][0] += k
-                    pooled[c][1] += n
-                else:
-                    rec[c] = MISSING
-                    missing.append(
-                        "teleop_vs_kinesthetic: "
-                        + ", ".join(
-                            f"{a}={b}" for a, b in [*zip(keys, combo), ("task", task), ("collector", c)]
-                        )
-                    )
-            out.append(rec)
-        rec = dict(zip(keys, combo))
-        rec["task"] = ALL_TASKS_ROW
-        for c in collectors:
-            k, n = pooled[c]
-            rec[c] = format_success(k, n) if n else MISSING
-        out.append(rec)
-    notes = [
-        "columns: the collector whose demonstrations trained the evaluated policy",
-        f"variant(s): {', '.join(sorted(set(rows['variant']) - {''}) or ['(none)'])}; "
-        f"hand(s): {', '.join(sorted(rows['hand'].unique()))}",
-    ]
-    return _finish(pd.DataFrame(out), title, notes, missing)
-
-
 # --------------------------------------------------------------------------------------------
 # failure reasons
 # --------------------------------------------------------------------------------------------
