@@ -16,7 +16,7 @@ import numpy as np
 from benchmark.sim.contact import ContactReader
 from benchmark.sim.robots import HandSpec
 
-from .base import Percept, Phase, SceneState, Skill
+from .base import Percept, Phase, SceneState, Skill, Status
 from .common import top_grasp
 
 
@@ -147,24 +147,24 @@ class PlaceStatus:
     def free(self, data: mujoco.MjData) -> bool:
         return self.hand_contact.count(data) == 0
 
-    def status(self, model: mujoco.MjModel, data: mujoco.MjData, t: float) -> str:
+    def status(self, model: mujoco.MjModel, data: mujoco.MjData, t: float) -> Status:
         """running | success | a failure reason."""
         if self.dropped:
-            return "dropped"
+            return Status.failure("dropped")
         tilt = self.tilt(data)
         if tilt > self.fallen_deg:
-            return "tipped"
+            return Status.failure("tipped")
         v = data.qvel[self.free_dadr:self.free_dadr + 6]
         still = float(np.linalg.norm(v[:3])) < 0.02 and float(np.linalg.norm(v[3:])) < 0.3
         settled = self.released(self.free(data) and still, t) >= self.release_s
         if settled and self.lifted:
             if tilt > self.upright_deg:
-                return "tipped"
+                return Status.failure("tipped")
             if not self.in_zone(data):
-                return "misplaced"
+                return Status.failure("misplaced")
             if hand_open_fraction(model, data, self.hand, self.act_qadr) < 0.35:
-                return "success"
-        return "running"
+                return Status.success()
+        return Status.running()
 
 
 @dataclass

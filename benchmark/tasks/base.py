@@ -56,6 +56,11 @@ class Status:
     def failure(reason: str) -> Status:
         return Status("failure", reason)
 
+    @staticmethod
+    def of(label: str) -> Status:
+        """The status whose :attr:`label` is ``label`` (``running``, ``success`` or a failure reason)."""
+        return Status(label) if label in ("running", "success") else Status("failure", label)
+
 
 @dataclass
 class Pose:

@@ -34,7 +34,7 @@ from ._pick_place import (
     sample_pick_place,
 )
 from ._reach import hand_reach
-from .base import Pose, SceneState, Skill, Status, Task, TaskParams, register_task
+from .base import Pose, SceneState, Skill, Task, TaskParams, register_task
 from .common import GEOM, add_geom, add_marker, add_object, set_free_pose, top_grasp
 
 XI1 = 1.841          # first root of J1', first antisymmetric sloshing mode of a cylinder
@@ -178,10 +178,7 @@ class BottlePicking(Task):
 
     # ------------------------------------------------------------------ evaluation
     def status(self, model, data, t):
-        label = self.check.status(model, data, t)
-        if label == "running":
-            return Status.running()
-        return Status.success() if label == "success" else Status.failure(label)
+        return self.check.status(model, data, t)
 
     # ------------------------------------------------------------------ perception and plan
     def perceive(self, model, data):

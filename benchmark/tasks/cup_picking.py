@@ -170,10 +170,7 @@ class CupPicking(Task):
     def status(self, model, data, t):
         if self.crushed:
             return Status.failure("cup_crushed")
-        label = self.check.status(model, data, t)
-        if label == "running":
-            return Status.running()
-        return Status.success() if label == "success" else Status.failure(label)
+        return self.check.status(model, data, t)
 
     # ------------------------------------------------------------------ perception and plan
     def perceive(self, model, data):

@@ -189,10 +189,7 @@ class EggPicking(Task):
             return Status.failure("egg_cracked")
         if self.fell:
             return Status.failure("dropped")
-        label = self.check.status(model, data, t)
-        if label == "running":
-            return Status.running()
-        return Status.success() if label == "success" else Status.failure(label)
+        return self.check.status(model, data, t)
 
     # ------------------------------------------------------------------ perception and plan
     def perceive(self, model, data):

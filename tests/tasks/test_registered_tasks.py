@@ -42,3 +42,11 @@ def test_task_parameters_are_documented_fields(task):
     with pytest.raises(ValueError, match="valid"):
         cls(not_a_parameter=1)
     assert cls.description, f"{task} needs a one-line description"
+
+
+def test_a_status_and_its_label_round_trip():
+    from benchmark.tasks import Status
+
+    for s in (Status.running(), Status.success(), Status.failure("cup_crushed")):
+        assert Status.of(s.label) == s
+    assert Status.of("dropped").state == "failure" and Status.of("dropped").done
