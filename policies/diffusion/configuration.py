@@ -186,7 +186,7 @@ PRESETS: dict[str, dict[str, Any]] = {
     # x0 ("sample") prediction: on the CPU budget an epsilon model does not learn the conditioning
     # of the high-noise steps that choose the mode (bottle picking, 20 demos, 3000 steps: the hand
     # stops 24-68 mm short of the bottle; with sample prediction it touches it in 9 of 10 trials;
-    # tools/policy_learning.py). The paper preset keeps Diffusion Policy's epsilon
+    # benchmark/app/policy_check.py). The paper preset keeps Diffusion Policy's epsilon
     "quick": dict(
         prediction_type="sample",
         down_dims=(64, 128),

@@ -1,6 +1,7 @@
 """Slow checks for the pick-and-place tasks (not run by ``make test``):
 
-* the oracle succeeds on at least 18 of seeds 0..19 for every task and hand it is meant for;
+* the oracle succeeds on every one of seeds 0..19 for every task and hand it is meant for (the
+  README's claim);
 * ``bottle_picking`` needs force: replaying a successful oracle episode with the hand part of
   each action replaced by the *measured* joint positions it recorded and no force targets (what
   a kinesthetic recording of positions alone would command) grips markedly less and fails most
@@ -33,7 +34,7 @@ def _phase_names(env, seed):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("task,hand", CASES)
-def test_oracle_succeeds_on_18_of_20_seeds(task, hand):
+def test_oracle_succeeds_on_every_seed(task, hand):
     env = E.make(task, hand=hand, render=False)
     results, sim, wall = [], 0.0, 0.0
     for seed in SEEDS:
@@ -45,7 +46,7 @@ def test_oracle_succeeds_on_18_of_20_seeds(task, hand):
     ok = results.count("success")
     print(f"\n{task}/{hand}: oracle {ok}/20, failures {[s for s in results if s != 'success']}, "
           f"{sim / wall:.0f}x real time")
-    assert ok >= 18
+    assert ok == len(SEEDS)
     assert sim / wall > 5.0          # >= 10x on an idle core; margin for a busy machine
 
 
@@ -69,6 +70,6 @@ def test_bottle_needs_force_replayed_positions_grip_less_and_fail():
     ratio = float(np.mean(ratios))
     print(f"\nbottle_picking/xhand replay without force: mean grip ratio {ratio:.3f}, "
           f"fails {fails}/{len(ratios)}: {sorted(set(reasons))}")
-    assert len(ratios) >= 18
+    assert len(ratios) == len(SEEDS)
     assert ratio < 0.3
-    assert fails >= 0.75 * len(ratios)
+    assert fails == len(ratios)            # docs/results.md: every position replay fails

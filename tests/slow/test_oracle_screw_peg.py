@@ -1,6 +1,7 @@
 """Slow checks for cap_twisting, nut_tightening and peg_insertion (not run by ``make test``):
 
-* the oracle succeeds on at least 18 of seeds 0..19 for every task and hand it is meant for;
+* the oracle succeeds on every one of seeds 0..19 for every task and hand it is meant for (the
+  README's claim);
 * ``peg_insertion`` needs force: replaying a successful oracle episode with the hand part of
   each action replaced by the *measured* joint positions it recorded and no force targets grips
   markedly less (mean thumb + index + middle normal force in the phases that carry a grip-force
@@ -27,7 +28,7 @@ CASES = [("cap_twisting", "xhand"), ("cap_twisting", "inspire"), ("nut_tightenin
 
 @pytest.mark.slow
 @pytest.mark.parametrize("task,hand", CASES)
-def test_oracle_succeeds_on_18_of_20_seeds(task, hand):
+def test_oracle_succeeds_on_every_seed(task, hand):
     env = E.make(task, hand=hand, render=False)
     results, sim, wall = [], 0.0, 0.0
     for seed in SEEDS:
@@ -39,7 +40,7 @@ def test_oracle_succeeds_on_18_of_20_seeds(task, hand):
     ok = results.count("success")
     print(f"\n{task}/{hand}: oracle {ok}/20, failures {[s for s in results if s != 'success']}, "
           f"{sim / wall:.0f}x real time")
-    assert ok >= 18
+    assert ok == len(SEEDS)
     assert sim / wall > 5.0          # >= 10x on an idle core; margin for a busy machine
 
 
@@ -71,6 +72,6 @@ def test_pegs_need_force_replayed_positions_grip_less_and_fail():
     n = len(ratios)
     print(f"\npeg_insertion/xhand position replay without force: grip ratio {np.mean(ratios):.3f} "
           f"(min {np.min(ratios):.3f}, max {np.max(ratios):.3f}), failed {fails}/{n}, {sorted(set(reasons))}")
-    assert n >= 18
+    assert n == len(SEEDS)
     assert np.mean(ratios) < 0.3
-    assert fails >= 0.75 * n
+    assert fails == n                      # docs/results.md: every position replay fails

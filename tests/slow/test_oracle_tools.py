@@ -43,12 +43,12 @@ def oracle_sweep(task: str, hand: str):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("task,hand", CASES)
-def test_oracle_succeeds_on_18_of_20_seeds(task, hand):
+def test_oracle_succeeds_on_every_seed(task, hand):
     results, rtf = oracle_sweep(task, hand)
     ok = sum(r.success for r in results.values())
     fails = {s: r.status for s, r in results.items() if not r.success}
     print(f"\n{task} {hand}: oracle {ok}/20, real-time factor {rtf:.1f}x (CPU time), failures {fails}")
-    assert ok >= 18, fails
+    assert ok == len(SEEDS), fails
 
 
 @pytest.mark.slow
@@ -71,4 +71,4 @@ def test_force_matters(task):
     print(f"\n{task}: replay without force failed {failed}/{len(statuses)}, grip force ratio {ratio:.3f}, "
           f"{dict(zip(*np.unique(statuses, return_counts=True)))}")
     assert ratio < 0.5
-    assert failed > len(statuses) / 2
+    assert len(statuses) == len(SEEDS) and failed == len(statuses)   # docs/results.md: every replay fails

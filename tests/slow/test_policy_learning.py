@@ -1,6 +1,6 @@
 """Slow check (not run by ``make test``; ~40 min on one CPU core): the policy learns a task.
 
-A smaller run of ``tools/policy_learning.py``: oracle demonstrations of bottle_picking (XHand,
+A run of ``kinedex-bench policy-check`` (benchmark/app/policy_check.py): oracle demonstrations of bottle_picking (XHand,
 48x64), the ``full`` variant trained with the ``quick`` preset, evaluated against the same
 configuration trained for 0 steps on the same paired seeds (disjoint from the demo seeds), with
 the eval stage's temporal ensembling and the task's own time limit. Asserts that training lowers
@@ -18,8 +18,10 @@ import pytest
 
 pytestmark = pytest.mark.slow
 
-def test_trained_policy_beats_untrained_on_bottle_picking(tmp_path, policy_learning_tool):
-    res = policy_learning_tool.main(["--task", "bottle_picking", "--demos", "20", "--steps", "8000", "--lr", "5e-4",
+def test_trained_policy_beats_untrained_on_bottle_picking(tmp_path):
+    from benchmark.app.policy_check import main
+
+    res = main(["--task", "bottle_picking", "--demos", "20", "--steps", "8000", "--lr", "5e-4",
                         "--trials", "30", "--eval-seed", "1000", "--out", str(tmp_path)])
     print(json.dumps({"eval": res["eval"], "loss": [res["train"]["loss_mean_first_20"],
                                                      res["train"]["loss_mean_last_20"]],

@@ -19,31 +19,10 @@ store, a finished training run and finished evaluations):
 
 Writes ``<out>/results.json`` (and per-trial force traces under ``<out>/traces/``).
 
-    MUJOCO_GL=egl OMP_NUM_THREADS=1 .venv/bin/python tools/policy_learning.py \
+    OMP_NUM_THREADS=1 kinedex-bench policy-check \
         --task bottle_picking --demos 20 --steps 3000 --lr 5e-4 --trials 10 --out runs/policy_learning
 
-Measured (2-core machine, one thread per run, 20 oracle demos = 1734 samples, batch 32, 0.18 s/step):
-
-* epsilon prediction (Diffusion Policy's objective), 3000 steps, loss 1.05 -> 0.035: trained 0/10,
-  untrained 0/10 (seeds 1000-1009). ``--approach-body bottle``: the trained hand stops 24-68 mm
-  short of the bottle (median 45 mm) and its closest approach does not depend on where the bottle
-  is; the one-step x0 estimate ignores the observations at t = 90 of 100 - an epsilon error at
-  high noise is an x0 error scaled by sqrt(abar / (1 - abar)) ~ 0.15, so the conditioning that
-  picks the mode earns little loss there.
-* ``--prediction-type sample`` (x0; now the quick preset's), proprio ranges floored at 0.05,
-  3000 steps: the trained hand touches the bottle in 9/10 trials (median -0.1 mm, lifts up to
-  30 mm), 0/10 successes; 1/5 on training seeds.
-* the same, 8000 steps (loss 0.34 -> 0.0001), 30 paired seeds 1000-1029: **trained 2/30**
-  (1002, 1018), **untrained 0/30** (30 timeouts), trained without force control 0/30; with 40
-  demos 1/30, 0/30, 0/30. Approach (first 10 seeds): trained within 5 mm of the bottle in 7/10
-  (lift 25 mm median), untrained 0/10 (closest 104 mm median). Failures are tipped (8), dropped
-  (3), misplaced (1) and timeouts (16): the grasp is found, the pick-and-place is not finished.
-  ``--crop-ratio 0.9`` (random crops) gave 0/10 on seeds 1000-1009 with 20 and with 40 demos.
-* force tracking, thumb, contact steps (predicted > 0.5 N), 20 demos: with force control Pearson
-  r 0.41 (mean over 13 trials with contact) and MAE 0.99 N; without, r 0.04 (10 trials), MAE
-  1.16 N (40 demos: 0.33 / 0.98 N vs -0.03 / 1.28 N). Replaying the demos' own actions: thumb
-  MAE 0.57 N vs 1.86 N, r over all steps 0.82 vs 0.37, mean sensed 3.2 N vs 1.2 N for 2.9 N
-  recorded, and 20/20 vs 9/20 successes (11 drops): the grip is the force controller's.
+Measured results: ``docs/results.md`` ("Does the policy learn?").
 """
 
 from __future__ import annotations
@@ -321,7 +300,8 @@ def tracking(trials: list, threshold: float) -> dict:
 
 
 def main(argv=None) -> dict:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawTextHelpFormatter)
+    ap = argparse.ArgumentParser(prog="kinedex-bench policy-check", description=__doc__.split("\n\n")[0],
+                                 formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--task", default="bottle_picking")
     ap.add_argument("--hand", default="xhand")
     ap.add_argument("--demos", type=int, default=20)
