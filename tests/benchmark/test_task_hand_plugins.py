@@ -17,15 +17,10 @@ EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "task_hand_plugin"
 
 
 @pytest.fixture
-def installed(tmp_path, monkeypatch):
-    dist = tmp_path / "kinedex_heavy_block-0.1.0.dist-info"
-    dist.mkdir()
-    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: kinedex-heavy-block\nVersion: 0.1.0\n")
-    (dist / "entry_points.txt").write_text(
-        "[kinedex_bench.tasks]\nheavy_block = kinedex_heavy_block:HeavyBlock\n\n"
-        "[kinedex_bench.hands]\nxhand_weak = kinedex_heavy_block:XHAND_WEAK\n")
-    monkeypatch.syspath_prepend(str(tmp_path))
-    monkeypatch.syspath_prepend(str(EXAMPLE))
+def installed(fake_install):
+    fake_install("kinedex-heavy-block", EXAMPLE,
+                 {"kinedex_bench.tasks": {"heavy_block": "kinedex_heavy_block:HeavyBlock"},
+                  "kinedex_bench.hands": {"xhand_weak": "kinedex_heavy_block:XHAND_WEAK"}})
     TASKS.reload_entry_points()
     HANDS.reload_entry_points()
     yield

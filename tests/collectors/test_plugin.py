@@ -14,14 +14,9 @@ EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "collector_plugin"
 
 
 @pytest.fixture
-def installed(tmp_path, monkeypatch):
-    dist = tmp_path / "kinedex_scripted_collector-0.1.0.dist-info"
-    dist.mkdir()
-    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: kinedex-scripted-collector\nVersion: 0.1.0\n")
-    (dist / "entry_points.txt").write_text(
-        "[kinedex_bench.collectors]\nscripted = kinedex_scripted_collector:ScriptedCollector\n")
-    monkeypatch.syspath_prepend(str(tmp_path))
-    monkeypatch.syspath_prepend(str(EXAMPLE))
+def installed(fake_install):
+    fake_install("kinedex-scripted-collector", EXAMPLE,
+                 {"kinedex_bench.collectors": {"scripted": "kinedex_scripted_collector:ScriptedCollector"}})
     COLLECTORS.reload_entry_points()
     yield
     COLLECTORS.unregister("scripted")
