@@ -41,7 +41,6 @@ from reports import tables as T
 from reports import versions as V
 from reports.load import load_run
 from reports.schema import (
-    STUDIES,
     Expected,
     format_value,
 )
@@ -195,13 +194,7 @@ def build_report(
             (out / f"figures/{name}.png").unlink(missing_ok=True)
 
     missing = {name: df.attrs.get("missing", []) for name, df in tables.items() if df.attrs.get("missing")}
-    counts = trials["study"].value_counts()
-    study_counts = {s: int(counts.get(s, 0)) for s in STUDIES}
     generated_at = _dt.datetime.now(_dt.UTC).replace(microsecond=0).isoformat()
-    try:
-        trials_rel = str(d.trials_path.relative_to(layout.run_dir))
-    except ValueError:
-        trials_rel = str(d.trials_path)
     sections = S.report_sections(d, missing, generated_at, clips_html)
     header = S.header_lines(d)
     mix = V.mix_warning(d.run_info)
@@ -215,9 +208,9 @@ def build_report(
         "generated_at": generated_at,
         "generated_by": f"reports.build (kinedex-bench {package_version()})",
         "run_dir": str(layout.run_dir.resolve()),
-        "trials_file": trials_rel,
+        "trials_file": d.trials_rel,
         "n_trials": len(trials),
-        "studies": study_counts,
+        "studies": d.study_counts(),
         "headline": headline_numbers(trials),
         "rates": {
             "policy": _records(success_summary(trials[trials["study"] == "policy"], ["task", "variant"])),

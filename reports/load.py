@@ -11,6 +11,7 @@ import pandas as pd
 
 from reports import clips as C
 from reports.schema import (
+    STUDIES,
     Expected,
     ForceTrace,
     RunLayout,
@@ -37,6 +38,18 @@ class RunData:
     quality: pd.DataFrame | None = None
     clips: pd.DataFrame | None = None
     problems: list[str] = field(default_factory=list)
+
+    @property
+    def trials_rel(self) -> str:
+        """The trials table's path relative to the run directory (absolute when outside it)."""
+        try:
+            return str(self.trials_path.relative_to(self.layout.run_dir))
+        except ValueError:
+            return str(self.trials_path)
+
+    def study_counts(self) -> dict[str, int]:
+        counts = self.trials["study"].value_counts()
+        return {s: int(counts.get(s, 0)) for s in STUDIES}
 
 
 def resolve_expected(expected, layout: RunLayout) -> tuple[Expected, str]:

@@ -16,7 +16,7 @@ from reports import tables as T
 from reports import versions as V
 from reports.load import RunData
 from reports.render import Section
-from reports.schema import STUDIES, describe_schema
+from reports.schema import describe_schema
 
 HOW_TO_READ = (
     "Every number below is recomputed from the stored trials table (results.csv, one row per "
@@ -96,16 +96,11 @@ def header_lines(d: RunData) -> list[str]:
 
 
 def provenance_lines(d: RunData, generated_at: str) -> list[str]:
-    counts = d.trials["study"].value_counts()
-    try:
-        trials_rel = str(d.trials_path.relative_to(d.layout.run_dir))
-    except ValueError:
-        trials_rel = str(d.trials_path)
     out = [
         *header_lines(d),
         f"run directory: {d.layout.run_dir.resolve()}",
-        f"trials table: {trials_rel} ({len(d.trials)} trials: "
-        + ", ".join(f"{s} {int(counts.get(s, 0))}" for s in STUDIES) + ")",
+        f"trials table: {d.trials_rel} ({len(d.trials)} trials: "
+        + ", ".join(f"{s} {n}" for s, n in d.study_counts().items()) + ")",
         f"force traces: {len(d.traces)}; inpainting rows: {0 if d.quality is None else len(d.quality)}",
         f"plan (expected cells): {d.plan_source}",
     ]

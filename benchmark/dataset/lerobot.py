@@ -239,7 +239,8 @@ def export_lerobot(store_path: str | os.PathLike, out_dir: str | os.PathLike, re
         pd.DataFrame({"task_index": list(range(len(tasks)))}, index=pd.Index(tasks, name="task")).to_parquet(
             tmp / "meta" / "tasks.parquet")
 
-        n_joints, n_act = data["observation.state"].shape[1] - 6, data["action"].shape[1] - 11
+        n_joints = data["observation.state"].shape[1] - len(EE_NAMES)
+        n_act = data["action"].shape[1] - len(EE_NAMES) - len(FINGER_NAMES)
         joints, acts = _hand_names(hand, n_joints, n_act)
         features = {
             **{CAMERAS[c]: {"dtype": "video", "shape": list(shapes[c]), "names": ["height", "width", "channels"],
