@@ -115,10 +115,21 @@ class OracleCollector(Collector):
     each step, while the *recorded* action stays the oracle's clean command (DART, Laskey et al.
     2017, "DART: Noise Injection for Robust Imitation Learning"): the oracle plans every step from
     the true state, so the demos show how to come back from the small errors a learned policy
-    makes, the states behaviour cloning otherwise never sees (0: noiseless demos)."""
+    makes, the states behaviour cloning otherwise never sees (0: noiseless demos).
+
+    ``action_noise_contact_m``: the noise's std (m) after the hand's first contact (a frame whose summed
+    fingertip normal force exceeds ``CONTACT_N``); 0 by default, so that the noise is the reach error
+    a learned policy makes and must recover from. In contact a position error of the stiff
+    position-controlled hand is a force change, and what an object survives differs: the bottle
+    takes 5 mm per step (93 of 100 demos succeed, seeds 0-99), the egg 1 mm (4/4; 3 mm: 1/6), the
+    paper cup not even 1 mm (1/6: crushed at 3 N). Gated frame by frame instead of from the first
+    touch on, the noise came back whenever a closing finger lost touch for a step and crushed the
+    cup in the next (seed 0, close_3: 3.0 N)."""
 
     name = "oracle"
-    PARAMS: ClassVar[dict] = {"action_noise_m": 0.0}
+    PARAMS: ClassVar[dict] = {"action_noise_m": 0.0, "action_noise_contact_m": 0.0}
+    #: N: summed fingertip normal force above which the hand has touched something (DART noise gating)
+    CONTACT_N = 0.05
 
     def collect(self, env, task_name: str, seed: int) -> Episode:
         from .oracle import run_oracle
@@ -132,15 +143,18 @@ class OracleCollector(Collector):
         cmds = []
         cap = self.max_demo_s
         sigma = float(self.params["action_noise_m"])
+        sigma_contact = float(self.params["action_noise_contact_m"])
         noise_rng = np.random.default_rng(np.random.SeedSequence([int(seed), 0x44415254]))
         clean: list[np.ndarray] = []
+        touched = [False]
 
         def perturb(_phase, _t, action):
             clean.append(np.asarray(action, dtype=np.float32).copy())
-            if sigma <= 0:
+            std = sigma_contact if touched[0] else sigma
+            if std <= 0:
                 return action
             noisy = np.array(action, dtype=float)
-            noisy[:3] += noise_rng.normal(0.0, sigma, 3)
+            noisy[:3] += noise_rng.normal(0.0, std, 3)
             return noisy
 
         class _Capped(Exception):
@@ -148,6 +162,7 @@ class OracleCollector(Collector):
 
         def after_step(obs, action, info):
             cmds.append(clean[-1])     # what the oracle commanded, not the perturbed action sent
+            touched[0] = touched[0] or float(np.sum(info["fingertip_force"])) > self.CONTACT_N
             rec.frame(-1)
             if cap is not None and w.time >= cap - 1e-9 and info["status"] == "running":
                 raise _Capped

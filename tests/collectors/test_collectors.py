@@ -105,8 +105,9 @@ def test_oracle_episode_starts_at_the_reset_and_recording_does_not_change_the_ru
     np.testing.assert_allclose(ep.data["object_state"][0], reset_obs["object_state"], atol=1e-6)
 
 
-def test_oracle_dart_noise_perturbs_what_is_sent_not_what_is_recorded():
-    collector = make_collector("oracle", action_noise_m=0.01)
+@pytest.mark.parametrize("contact", [0.0, 0.01])
+def test_oracle_dart_noise_perturbs_what_is_sent_not_what_is_recorded(contact):
+    collector = make_collector("oracle", action_noise_m=0.01, action_noise_contact_m=contact)
     env = make_collection_env(collector, "free_object", "xhand", H, W)
     sent, step = [], env.step
 
@@ -119,8 +120,15 @@ def test_oracle_dart_noise_perturbs_what_is_sent_not_what_is_recorded():
     recorded = ep.data["action"][:-1].astype(float)
     assert len(sent) == len(recorded) > 10
     diff = np.stack(sent) - recorded
-    assert 0.008 < diff[:, :3].std() < 0.012          # the tcp position sent carries the 1 cm noise
     np.testing.assert_allclose(diff[:, 3:], 0, atol=1e-5)   # rotation, hand and forces as commanded
+    # frame k + 1 is what step k led to: step j is noisy until a frame 1..j shows the fingertips touching
+    force = ep.data["fingertip_force"][1:, :, 0].sum(axis=1)
+    first = int(np.argmax(force > collector.CONTACT_N))
+    assert force[first] > collector.CONTACT_N and 10 < first < len(sent) - 10
+    noisy = diff[: first + 1, :3] if not contact else diff[:, :3]
+    assert 0.008 < noisy.std() < 0.012          # the tcp position sent carries the 1 cm noise
+    if not contact:                              # after the first touch the oracle's own command goes out
+        np.testing.assert_allclose(diff[first + 1:, :3], 0, atol=1e-5)
     assert ep.meta["collector_info"] is not None and ep.meta["extra"]["collector_params"]["action_noise_m"] == 0.01
     with pytest.raises(ValueError, match="action_noise_m"):
         make_collector("oracle", action_nosie_m=0.01)
