@@ -49,7 +49,7 @@ class Evaluation:
 def evaluate_checkpoint(checkpoint: str | os.PathLike, seeds: Sequence[int], variant: str | None = None,
                         batch: int | None = None, max_s: float | None = None, record: Sequence[str] = (),
                         wrap_env: Callable | None = None, on_block: Callable | None = None,
-                        execution: str | None = None) -> Evaluation:
+                        execution: str | None = None, n_action_steps: int | None = None) -> Evaluation:
     """Roll the checkpoint's policy out on ``seeds``.
 
     ``variant``: default the checkpoint's own; it must be evaluated with this kind of checkpoint
@@ -58,7 +58,8 @@ def evaluate_checkpoint(checkpoint: str | os.PathLike, seeds: Sequence[int], var
     ``wrap_env(env) -> env`` may instrument each env before its block (a video recorder, a probe);
     ``on_block(evaluation, seeds, envs)`` is called after each block, before its envs close.
     ``execution``: ``ensemble`` or ``receding`` instead of the checkpoint's own (the same weights
-    executed another way).
+    executed another way); ``n_action_steps``: actions executed per chunk under ``receding`` instead
+    of the config's.
     """
     import benchmark.env as E
     from benchmark.sim.world import POLICY_HZ
@@ -95,7 +96,7 @@ def evaluate_checkpoint(checkpoint: str | os.PathLike, seeds: Sequence[int], var
             envs = [wrap_env(env) for env in envs]
         limit = max_s or envs[0].task.params.max_duration_s
         out.runs += run_policy_episodes(envs, policy, var, block, max_steps=int(round(limit * POLICY_HZ)),
-                                        record=record, make_ensembler=ensembler)
+                                        record=record, make_ensembler=ensembler, n_action_steps=n_action_steps)
         if on_block is not None:
             on_block(out, block, envs)
         for env in envs:

@@ -35,12 +35,20 @@ def row(res: dict) -> str:
     budget = f"{a['epochs']} epochs" if a.get("epochs") else f"{a['steps']} steps"
     cpu = tr.get("cpu_s")
     noise = a.get("demo_noise") or 0.0
-    demos = f"{res['demos']['successes']} oracle" + (f", DART {noise * 1e3:g} mm" if noise else "")
+    contact = a.get("demo_noise_contact")
+    dart = (f", DART {noise * 1e3:g} mm" + ("" if contact is None else f" reach / {contact * 1e3:g} mm contact")
+            if noise or contact else "")
+    demos = f"{res['demos']['successes']} oracle{dart}"
     execution = a.get("eval_execution") or cfg.get("execution")
-    recipe = ", ".join(k for k, on in ((f"{execution} execution", execution),
-                                       ("relative actions", cfg.get("relative_actions")),
-                                       (f"proprio noise {cfg.get('proprio_noise')}", cfg.get("proprio_noise")),
-                                       ("no tactile", cfg.get("use_tactile") is False)) if on) or "—"
+    named = ("execution", "relative_actions", "proprio_noise", "use_tactile")
+    steps = a.get("eval_action_steps")
+    recipe = ", ".join([k for k, on in ((f"{execution} execution", execution),
+                                        (f"{steps} actions per chunk", steps),
+                                        ("relative actions", cfg.get("relative_actions")),
+                                        (f"proprio noise {cfg.get('proprio_noise')}", cfg.get("proprio_noise")),
+                                        ("no tactile", cfg.get("use_tactile") is False)) if on]
+                       # any other --set FIELD=VALUE the run was given, as given
+                       + [s.replace("=", " ") for s in a.get("set", []) if s.partition("=")[0] not in named]) or "—"
     return (f"| {a['task']} | {a.get('obs_mode', 'rgb')} | {demos} | {recipe} | {budget} ({tr['steps']} steps), "
             f"{'—' if cpu is None else f'{cpu / 60:.1f}'} CPU-min | {_cell(ev.get('trained'))} | "
             f"{_cell(ev.get('untrained'))} | {_cell(ev.get('trained_no_force_control'))} | "

@@ -50,13 +50,14 @@ def log(msg: str) -> None:
 
 
 def collect_demos(task: str, hand: str, n: int, seed0: int, height: int, width: int, path: Path,
-                  action_noise_m: float = 0.0) -> dict:
-    """Oracle demonstrations into an episode store (``action_noise_m``: the oracle collector's DART
-    noise); seeds already in the store are skipped."""
+                  action_noise_m: float = 0.0, action_noise_contact_m: float = 0.0) -> dict:
+    """Oracle demonstrations into an episode store (``action_noise_m``, ``action_noise_contact_m``: the
+    oracle collector's DART noise before and after the hand's first contact); seeds already in the
+    store are skipped."""
     from benchmark.dataset import EpisodeStore
     from collectors import make_collection_env, make_collector
 
-    collector = make_collector("oracle", action_noise_m=action_noise_m)
+    collector = make_collector("oracle", action_noise_m=action_noise_m, action_noise_contact_m=action_noise_contact_m)
     store = EpisodeStore.open(path, "a") if path.exists() else EpisodeStore.create(path)
     have = {int(m["seed"]) for m in store.metas()}
     todo = [s for s in range(seed0, seed0 + n) if s not in have]
@@ -153,7 +154,7 @@ def train(trainer, label: str, report_every: int = 50) -> dict:
 
 
 def _rollouts(ckpt: Path, force_control: bool, seeds: list[int], max_s: float | None, batch: int,
-              instrument=None, execution: str | None = None) -> list[dict]:
+              instrument=None, execution: str | None = None, action_steps: int | None = None) -> list[dict]:
     """The checkpoint's trials on ``seeds`` exactly as the eval stage runs them
     (:func:`policies.evaluate.evaluate_checkpoint`, lockstep blocks of ``batch``); ``instrument(env)``
     may wrap each env before its block runs. Results in seed order."""
@@ -164,21 +165,22 @@ def _rollouts(ckpt: Path, force_control: bool, seeds: list[int], max_s: float | 
     torch.set_num_threads(1)
     t0 = time.perf_counter()
     ev = evaluate_checkpoint(ckpt, seeds, "full" if force_control else "no_force_control", batch=batch, max_s=max_s,
-                             wrap_env=instrument, execution=execution,
+                             wrap_env=instrument, execution=execution, n_action_steps=action_steps,
                              on_block=lambda ev, block, envs: log(f"{ev.variant.name}: {len(block)} trials, "
                                                                   f"{time.perf_counter() - t0:.0f} s wall so far"))
     return ev.runs
 
 
 def evaluate(ckpt: Path, label: str, force_control: bool, seeds: list[int], out: Path, max_s: float | None,
-             batch: int = 10, execution: str | None = None) -> list:
+             batch: int = 10, execution: str | None = None, action_steps: int | None = None) -> list:
     """Trials of one checkpoint on ``seeds`` (:func:`_rollouts`); cached per seed in
     ``out/traces/<label>/<seed>.npz``."""
     tdir = out / "traces" / label
     tdir.mkdir(parents=True, exist_ok=True)
     todo = [s for s in seeds if not (tdir / f"{s}.npz").exists()]
     if todo:
-        for seed, r in zip(todo, _rollouts(ckpt, force_control, todo, max_s, batch, execution=execution)):
+        for seed, r in zip(todo, _rollouts(ckpt, force_control, todo, max_s, batch, execution=execution,
+                                           action_steps=action_steps)):
             reason = r["failure_reason"] or ""
             np.savez_compressed(tdir / f"{seed}.npz", success=r["success"], reason=reason, steps=r["steps"],
                                 predicted=r["predicted_force"], sensed=r["sensed_force"])
@@ -337,7 +339,10 @@ def main(argv=None) -> dict:
     ap.add_argument("--demo-seed", type=int, default=0)
     ap.add_argument("--demo-noise", type=float, default=0.0,
                     help="m: std of the position noise the oracle's executed commands get while its clean ones are "
-                         "recorded (DART); 0 = noiseless demos")
+                         "recorded (DART), up to the hand's first contact; 0 = noiseless demos")
+    ap.add_argument("--demo-noise-contact", type=float, default=0.0,
+                    help="m: the DART noise's std after the hand's first contact (default 0: what the bottle "
+                         "survives, the cup does not)")
     ap.add_argument("--height", type=int, default=48)
     ap.add_argument("--width", type=int, default=64)
     ap.add_argument("--preset", default="quick")
@@ -352,6 +357,8 @@ def main(argv=None) -> dict:
     ap.add_argument("--skip-untrained", action="store_true", help="skip the 0-step baseline")
     ap.add_argument("--eval-execution", default=None, choices=EXECUTIONS,
                     help="execute the trained weights this way instead of as the config says")
+    ap.add_argument("--eval-action-steps", type=int, default=None,
+                    help="receding execution: actions executed per chunk instead of the config's n_action_steps")
     ap.add_argument("--skip-replay", action="store_true", help="skip replaying the demos' actions")
     ap.add_argument("--batch-size", type=int, default=32)
     ap.add_argument("--lr", type=float, default=None, help="default: the preset's")
@@ -386,11 +393,12 @@ def main(argv=None) -> dict:
     res: dict = {"args": vars(args), "command": "kinedex-bench policy-check " + " ".join(argv or sys.argv[1:]),
                  "provenance": provenance()}
 
-    noise = f"_dart{args.demo_noise * 1e3:g}mm" if args.demo_noise else ""
+    noise = (f"_dart{args.demo_noise * 1e3:g}mm" if args.demo_noise else "") + (
+        f"_contact{args.demo_noise_contact * 1e3:g}mm" if args.demo_noise_contact else "")
     store = out / f"demos_{args.task}_{args.hand}_{args.height}x{args.width}{noise}.zarr"
     log(f"collecting {args.demos} oracle demos of {args.task} ({args.hand}, {args.height}x{args.width})")
     res["demos"] = collect_demos(args.task, args.hand, args.demos, args.demo_seed, args.height, args.width, store,
-                                 args.demo_noise)
+                                 args.demo_noise, args.demo_noise_contact)
     log(f"demos: {res['demos']}")
 
     over = {"image_shape": (args.height, args.width), "batch_size": args.batch_size,
@@ -424,14 +432,16 @@ def main(argv=None) -> dict:
     seeds = list(range(args.eval_seed, args.eval_seed + args.trials))
     res["eval_seeds"] = seeds
     ex, sfx = args.eval_execution, f"_{args.eval_execution}" if args.eval_execution else ""
+    na = args.eval_action_steps
+    sfx += f"_na{na}" if na else ""
     evals = {"trained": evaluate(Path(res["train"]["checkpoint"]), f"{tag}_{budget}{sfx}", True, seeds, out,
-                                 args.max_s, execution=ex)}
+                                 args.max_s, execution=ex, action_steps=na)}
     if not args.skip_untrained:
         evals["untrained"] = evaluate(Path(res["train_0"]["checkpoint"]), f"{tag}_0{sfx}", True, seeds, out,
-                                      args.max_s, execution=ex)
+                                      args.max_s, execution=ex, action_steps=na)
     if not args.skip_force:
         evals["trained_no_force_control"] = evaluate(Path(res["train"]["checkpoint"]), f"{tag}_{budget}_nofc{sfx}",
-                                                     False, seeds, out, args.max_s, execution=ex)
+                                                     False, seeds, out, args.max_s, execution=ex, action_steps=na)
     res["eval"] = {k: summary(v) for k, v in evals.items()}
     if "untrained" in evals:
         res["paired"] = {
