@@ -71,7 +71,7 @@ def policy_check_markdown(paths: list[str | Path]) -> str:
         commit = (prov.get("git_commit") or "?")[:10] + (" (dirty)" if prov.get("git_dirty") else "")
         lines.append(f"- `{path}`: `{res.get('command', '?')}` — commit {commit}, "
                      + ", ".join(f"{k} {v[k]}" for k in ("mujoco", "torch", "numpy") if k in v)
-                     + f"; {res.get('wall_s', 0) / 60:.0f} min wall")
+                     + f"; its last invocation {res.get('wall_s', 0) / 60:.0f} min wall (finished stages are reused)")
     return "\n".join(lines) + "\n"
 
 
