@@ -54,6 +54,17 @@ def test_smoke_bench_survives_a_kill_and_reports_what_it_ran(tmp_path):
     assert stored == recomputed
     studies = {row.split(",")[0] for row in (run / "results" / "trials.csv").read_text().splitlines()[1:]}
     assert {"collection", "policy", "policy_state", "teleop_vs_kinesthetic", "sweep"} <= studies
+    # the state self-check's oracle demos were collected with the profile's DART noise
+    from benchmark.dataset import EpisodeStore
+
+    oracle_jobs = [d for d in (run / "jobs" / "collect").glob("*") if d.is_dir() and not d.name.endswith(".work")
+                   and json.loads((d / "result.json").read_text())["params"]["collector"] == "oracle"]
+    assert oracle_jobs
+    for d in oracle_jobs:
+        want = json.loads((d / "result.json").read_text())["params"]["collector_params"]
+        for m in EpisodeStore.open(d / "episodes.zarr").metas():
+            got = m["extra"]["collector_params"]
+            assert {k: got[k] for k in want} == want and want["action_noise_m"] > 0
     import pandas as pd
 
     timings = pd.read_csv(run / "results" / "job_timings.csv")

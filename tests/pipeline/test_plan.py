@@ -65,3 +65,27 @@ def test_the_state_self_check_trains_the_variants_that_apply_without_cameras():
     rgb = [j for j in plan.jobs if j.kind == "train" and j.params["obs_mode"] == "rgb"]
     assert rgb and {j.key for j in rgb}.isdisjoint({j.key for j in state_trains})
     assert "policy_state" not in build_plan(get_profile("quick")).expected["studies"]
+
+
+def test_the_state_profile_collects_oracle_demos_with_its_dart_noise_per_task():
+    p = get_profile("state")
+    plan = build_plan(p)
+    collects = [j for j in plan.jobs if j.kind == "collect"]
+    assert {j.params["task"] for j in collects} == set(p.state_tasks) and not p.collection_tasks
+    for j in collects:
+        params = p.state_collector_params[j.params["task"]]
+        assert j.params["collector_params"] == params
+        assert f"/oracle[action_noise_contact_m={params['action_noise_contact_m']}," \
+               f"action_noise_m={params['action_noise_m']}]/" in j.id     # the id names what differs
+    assert sum(len(j.params["seeds"]) for j in collects) == p.state_demos * len(p.state_tasks)
+    # the stage builds the collector those parameters describe
+    from collectors import make_collector
+
+    c = make_collector(collects[0].params["collector"], collects[0].params["operator"],
+                       **collects[0].params["collector_params"])
+    assert c.params["action_noise_m"] == collects[0].params["collector_params"]["action_noise_m"]
+    # without collector parameters a job's key is what it was, so existing runs stay reusable
+    assert all("collector_params" not in j.params for j in build_plan(get_profile("quick")).jobs if j.kind == "collect")
+    trains = [j for j in plan.jobs if j.kind == "train"]
+    assert trains and all(j.params["overrides"]["num_epochs"] == p.policy_overrides["num_epochs"]
+                          and j.params["epochs"] is None and j.params["steps"] is None for j in trains)

@@ -41,16 +41,20 @@ class Plan:
         return job.id
 
 
-def _collect(plan: Plan, task, hand, collector, n, operator=None, tags=None) -> list[str]:
+def _collect(plan: Plan, task, hand, collector, n, operator=None, tags=None, collector_params=None) -> list[str]:
+    """Collect jobs of ``n`` attempts in blocks; ``collector_params`` are the collector's own
+    parameters (e.g. the oracle's ``action_noise_m``), named in the job id beside the collector."""
     p = plan.profile
     ids = []
     op = {**p.operator, **(operator or {})}
     op_id = ",".join(f"{k}={v}" for k, v in sorted(op.items()))
+    cp = dict(collector_params or {})
+    c_id = collector + (f"[{','.join(f'{k}={v}' for k, v in sorted(cp.items()))}]" if cp else "")
     for seeds in _blocks(n, p.attempts_per_job, p.collect_seed0):
-        jid = f"collect/{task}/{hand}/{collector}/{op_id or 'default'}/{seeds[0]}-{seeds[-1]}"
-        ids.append(plan.add(Job(jid, "collect", {"task": task, "hand": hand, "collector": collector, "operator": op,
-                                                 "seeds": seeds, "height": p.height, "width": p.width},
-                                tags=dict(tags or {}))))
+        jid = f"collect/{task}/{hand}/{c_id}/{op_id or 'default'}/{seeds[0]}-{seeds[-1]}"
+        params = {"task": task, "hand": hand, "collector": collector, "operator": op, "seeds": seeds,
+                  "height": p.height, "width": p.width, **({"collector_params": cp} if cp else {})}
+        ids.append(plan.add(Job(jid, "collect", params, tags=dict(tags or {}))))
     return ids
 
 
@@ -109,7 +113,8 @@ def build_plan(profile: Profile, extra_collectors: tuple[str, ...] = ()) -> Plan
     # privileged state, on the state collector's demonstrations
     state_variants = [v for v in p.variants if get_variant(v).applies_to("state")]
     for task in p.state_tasks:
-        demos = _collect(plan, task, p.policy_hand, p.state_collector, p.state_demos, tags={"study": "demos"})
+        demos = _collect(plan, task, p.policy_hand, p.state_collector, p.state_demos, tags={"study": "demos"},
+                         collector_params=p.state_collector_params.get(task))
         prep = _preprocess(plan, demos, task, p.policy_hand, p.state_collector)
         trained = {}
         for v in state_variants:

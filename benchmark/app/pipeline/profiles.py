@@ -58,6 +58,8 @@ class Profile:
     state_tasks: tuple[str, ...] = ()
     state_collector: str = "oracle"
     state_demos: int = 100
+    #: per task, the state collector's own parameters (the oracle's DART noise, ``action_noise_m``)
+    state_collector_params: dict = field(default_factory=dict)
     state_overrides: dict = field(default_factory=dict)   # on top of policy_overrides, state mode only
     # 3a. policies from teleop vs kinesthetic demos (Inspire)
     tvk_tasks: tuple[str, ...] = COLLECTION_TASKS
@@ -129,11 +131,30 @@ PROFILES.register("collection", Profile(
     name="collection", collection_attempts=20, attribution_tasks=COLLECTION_TASKS, attribution_attempts=10,
     policy_tasks=(), tvk_tasks=(), sweep=None, height=48, width=64, attempts_per_job=5))
 
+# state: the state-mode self-check alone (issue 17's first milestone), as policy-check measures it
+# (docs/policy_check.md): bottle, cup and egg picking from 100 oracle attempts each with DART noise,
+# per task the largest of 5/3/2/1/0 mm, before and after the hand's first contact, at which the
+# oracle still succeeds (collectors.base.OracleCollector: the bottle takes 5 mm in contact, the egg
+# 1 mm, the cup none); the recipe of policy-check's rows; full, no_force_control and no_tactile on
+# 20 held-out seeds. No camera is read, so frames are 48x64 only for the clips.
+STATE_RECIPE = {"image_shape": (48, 64), "batch_size": 32, "lr": 5e-4, "warmup_steps": 200, "num_epochs": 20,
+                "execution": "receding", "tactile_channels": (16, 32)}
+PROFILES.register("state", Profile(
+    name="state", collection_tasks=(), collectors=(), policy_tasks=(), tvk_tasks=(), sweep=None,
+    state_tasks=("bottle_picking", "cup_picking", "egg_picking"), state_demos=100,
+    state_collector_params={
+        "bottle_picking": {"action_noise_m": 0.005, "action_noise_contact_m": 0.005},
+        "cup_picking": {"action_noise_m": 0.002, "action_noise_contact_m": 0.0},
+        "egg_picking": {"action_noise_m": 0.003, "action_noise_contact_m": 0.001}},
+    height=48, width=64, policy_preset="quick", policy_overrides=STATE_RECIPE, train_epochs=None, train_steps=None,
+    eval_trials=20, trials_per_job=10, attempts_per_job=25))
+
 PROFILES.register("smoke", Profile(
     name="smoke", collection_tasks=("bottle_picking",), collection_attempts=2,
     policy_tasks=("bottle_picking",), demos=2, eval_trials=1, eval_max_s=3.0,
     tvk_tasks=("bottle_picking",), sweep=SweepSpec(attempts=1, values=(0, 400)),
     state_tasks=("bottle_picking",), state_demos=2,
+    state_collector_params={"bottle_picking": {"action_noise_m": 0.005, "action_noise_contact_m": 0.005}},
     height=32, width=48, policy_preset="tiny", policy_overrides={"image_shape": (32, 48)},
     train_epochs=None, train_steps=2, quality_episodes=1, attempts_per_job=2, trials_per_job=1,
     operator={"operator.give_up_s": 20.0}))

@@ -61,7 +61,7 @@ def collect(params: dict, inputs: dict, work: Path) -> dict:
     from benchmark.dataset import EpisodeStore
     from collectors import make_collection_env, make_collector
 
-    collector = make_collector(params["collector"], params.get("operator") or {})
+    collector = make_collector(params["collector"], params.get("operator") or {}, **params.get("collector_params", {}))
     env = make_collection_env(collector, params["task"], params["hand"], params["height"], params["width"])
     path = work / STORE
     store = EpisodeStore.open(path, "a") if path.exists() else EpisodeStore.create(path)
