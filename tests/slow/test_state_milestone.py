@@ -1,29 +1,54 @@
-"""Slow check (not run by ``make test``; ~25 min on one CPU core): the state-mode milestone of the
-policy recipe, bottle picking from 100 oracle demos with DART noise, trained within 15 CPU-minutes,
-succeeds on at least 16 of 20 held-out seeds (issue 17).
+"""Slow check (not run by ``make test``; ~20 min per task on one CPU core): the state-mode milestone
+of the policy recipe (issue 17). Bottle, cup and egg picking, each from 100 oracle attempts with
+DART noise on the reach, trained within 15 CPU-minutes, succeed on at least 16 of 20 held-out seeds.
 
-The run is ``kinedex-bench policy-check`` with the settings of ``docs/policy_check.md``'s batch-32
-row. Measured there: 17/20 (18/20 without force control), but 19.3 CPU-minutes of training against
-the 15 of the bar (batch 64, 17.5 CPU-min: 9/20), so the milestone is a strict xfail - it fails the
-day the recipe meets both, and the marker must go.
+The run is ``kinedex-bench policy-check`` with the recipe and the per-task DART noise of the
+``state`` profile (``benchmark.app.pipeline.profiles``), as ``docs/policy_check.md`` records it.
+Tasks whose measured run misses the bar are strict xfails that carry the measurement, so the
+marker must go the day the recipe meets it.
 
 Run: ``MUJOCO_GL=egl OMP_NUM_THREADS=1 .venv/bin/python -m pytest tests/slow/test_state_milestone.py -q -s``
 """
 
+import json
+
 import pytest
+
+from benchmark.app.pipeline.profiles import get_profile
 
 pytestmark = pytest.mark.slow
 
-ARGS = ["--task", "bottle_picking", "--obs-mode", "state", "--demos", "100", "--demo-noise", "0.005",
-        "--epochs", "30", "--batch-size", "32", "--lr", "5e-4", "--warmup-steps", "200",
-        "--set", 'execution="receding"', "--trials", "20", "--eval-seed", "1000", "--skip-replay",
-        "--skip-untrained"]
+PROFILE = get_profile("state")
+#: task -> the measurement that misses the bar (docs/policy_check.md); empty when every task meets it
+KNOWN_SHORT: dict[str, str] = {
+    "cup_picking": "measured 1/20 at 24 epochs (14 crushed; temporal ensembling: 1/20, 13 timeouts): the oracle's "
+                   "own grasp does not survive 1 mm of tcp noise in contact",
+    "egg_picking": "measured 1/20 with this recipe (12 cracked, 7 dropped); temporal ensembling 6/20 (11 dropped), "
+                   "10/20 at 24 epochs without contact noise",
+}
 
 
-@pytest.mark.xfail(strict=True, reason="measured 17/20 but 19.3 CPU-min of training (docs/policy_check.md)")
-def test_state_policy_picks_the_bottle_16_of_20(tmp_path):
+def policy_check_args(task: str) -> list[str]:
+    """policy-check's command line for ``task`` with the state profile's recipe."""
+    r = dict(PROFILE.policy_overrides)
+    noise = PROFILE.state_collector_params[task]
+    sets = [f"{k}={json.dumps(list(v) if isinstance(v, tuple) else v)}" for k, v in r.items()
+            if k not in ("image_shape", "batch_size", "lr", "warmup_steps", "num_epochs")]
+    args = ["--task", task, "--obs-mode", "state", "--demos", str(PROFILE.state_demos),
+            "--demo-noise", str(noise["action_noise_m"]), "--demo-noise-contact", str(noise["action_noise_contact_m"]),
+            "--epochs", str(r["num_epochs"]), "--batch-size", str(r["batch_size"]), "--lr", str(r["lr"]),
+            "--warmup-steps", str(r["warmup_steps"]), "--trials", "20", "--eval-seed", "1000", "--skip-replay",
+            "--skip-untrained"]
+    for s in sets:
+        args += ["--set", s]
+    return args
+
+
+@pytest.mark.parametrize("task", [pytest.param(t, marks=pytest.mark.xfail(strict=True, reason=KNOWN_SHORT[t]))
+                                  if t in KNOWN_SHORT else t for t in PROFILE.state_tasks])
+def test_state_policy_succeeds_16_of_20_within_15_cpu_minutes(task, tmp_path):
     from benchmark.app.policy_check import main
 
-    res = main([*ARGS, "--out", str(tmp_path)])
+    res = main([*policy_check_args(task), "--out", str(tmp_path)])
     assert res["eval"]["trained"]["successes"] >= 16, res["eval"]
     assert res["train"]["cpu_s"] <= 15 * 60, "training budget: 15 CPU-minutes"
