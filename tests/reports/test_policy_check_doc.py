@@ -33,6 +33,7 @@ def test_each_run_is_a_row_with_its_command_and_versions(tmp_path):
     assert len(rows) == 2
     assert "100 oracle, DART 5 mm reach / 0 mm contact" in rows[0] and "| 17/20 (3 tipped) |" in rows[0]
     assert "| 0/20 (20 tipped) |" in rows[0]
-    assert "receding execution, relative actions, tactile_channels [16,32] |" in rows[0] and "15.0 CPU-min" in rows[0] and "0.81 / 0.05" in rows[0]
+    assert "receding execution, relative actions, tactile_channels [16,32] |" in rows[0]
+    assert "15.0 CPU-min" in rows[0] and "0.81 / 0.05" in rows[0]
     assert "| 4/20 (16 tipped) |" in rows[1] and "DART" not in rows[1]
     assert md.count("commit abcdef0123") == 2 and "mujoco 4.0.1" in md and str(paths[0]) in md
