@@ -83,6 +83,10 @@ def evaluate_checkpoint(checkpoint: str | os.PathLike, seeds: Sequence[int], var
     execution = execution or policy.config.execution
     if execution not in EXECUTIONS:
         raise ValueError(f"execution must be one of {EXECUTIONS}, got {execution!r}")
+    if n_action_steps is not None and (execution != "receding"
+                                       or not 1 <= n_action_steps <= policy.config.action_horizon):
+        raise ValueError(f"n_action_steps applies to receding execution, 1 to the chunk's "
+                         f"{policy.config.action_horizon} actions; got {n_action_steps} with {execution}")
     if execution == "ensemble":
         ensembler = lambda: TemporalEnsembler.from_adaptation_rate(ENSEMBLE_ADAPTATION_RATE)  # noqa: E731
     batch = batch or len(seeds)

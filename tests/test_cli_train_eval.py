@@ -44,3 +44,13 @@ def test_eval_refuses_a_variant_of_another_checkpoint_and_unknown_variants(check
     assert main(base + ["--variant", "bogus"]) != 0
     assert "full" in capsys.readouterr().err
     assert main(base + ["--batch", "0"]) != 0
+
+
+def test_actions_per_chunk_apply_to_receding_execution_within_the_chunk(checkpoint):
+    from policies.evaluate import evaluate_checkpoint
+
+    ev = evaluate_checkpoint(checkpoint, [100], execution="receding", n_action_steps=2, max_s=0.3)
+    assert len(ev.runs) == 1 and ev.runs[0]["steps"] == 3
+    for execution, n in (("ensemble", 2), ("receding", 0), ("receding", 17)):
+        with pytest.raises(ValueError, match="receding execution, 1 to the chunk's 16"):
+            evaluate_checkpoint(checkpoint, [100], execution=execution, n_action_steps=n, max_s=0.3)
