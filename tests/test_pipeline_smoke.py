@@ -57,11 +57,11 @@ def test_smoke_bench_survives_a_kill_and_reports_what_it_ran(tmp_path):
     # the state self-check's oracle demos were collected with the profile's DART noise
     from benchmark.dataset import EpisodeStore
 
-    oracle_jobs = [d for d in (run / "jobs" / "collect").glob("*") if d.is_dir() and not d.name.endswith(".work")
-                   and json.loads((d / "result.json").read_text())["params"]["collector"] == "oracle"]
+    collect_params = {d: json.loads((d / "result.json").read_text())["params"]
+                      for d in (run / "jobs" / "collect").glob("*") if d.is_dir() and not d.name.endswith(".work")}
+    oracle_jobs = {d: p["collector_params"] for d, p in collect_params.items() if p["collector"] == "oracle"}
     assert oracle_jobs
-    for d in oracle_jobs:
-        want = json.loads((d / "result.json").read_text())["params"]["collector_params"]
+    for d, want in oracle_jobs.items():
         for m in EpisodeStore.open(d / "episodes.zarr").metas():
             got = m["extra"]["collector_params"]
             assert {k: got[k] for k in want} == want and want["action_noise_m"] > 0
