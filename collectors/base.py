@@ -23,7 +23,8 @@ the state the attempt ended in), see :mod:`collectors.recording`:
     operator_mask_front/_wrist  (T, H, W) bool  pixels of the operator's bodies (all False without)
 
 ``Episode.meta``: task, collector, hand, seed, success, failure_reason, duration_s (simulated
-demonstration time = human time), operator (parameters), model_fingerprint, collector_info
+demonstration time = human time), cpu_s (compute cost, set by :meth:`Collector.record`), operator
+(parameters), model_fingerprint, collector_info
 (collector-specific; with a simulated human operator also phase_log, counts, ``time_by_activity``
 and ``phase_time``: where the time went, :mod:`collectors.operator.timing`), extra (image size,
 task and collector parameters, recorded model changes: what
@@ -32,6 +33,7 @@ task and collector parameters, recorded model changes: what
 
 from __future__ import annotations
 
+import time
 from typing import ClassVar
 
 import numpy as np
@@ -81,6 +83,16 @@ class Collector:
         """One attempt on ``env`` (built by :func:`make_collection_env`), recorded whether it
         succeeds or not."""
         raise NotImplementedError
+
+    def record(self, env, task_name: str, seed: int) -> Episode:
+        """:meth:`collect`, with the attempt's compute cost in ``meta["cpu_s"]``: the process's CPU
+        seconds (all threads: simulation, rendering, the operator model) from reset to the recorded
+        episode. What the collection table divides by the successes (CPU seconds per successful
+        demonstration, the throughput the policy study's ~1000 demonstrations need)."""
+        c0 = time.process_time()
+        ep = self.collect(env, task_name, seed)
+        ep.meta["cpu_s"] = round(time.process_time() - c0, 3)
+        return ep
 
     def _check_env(self, env, task_name: str) -> None:
         if env.task.name != task_name:

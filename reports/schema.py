@@ -101,7 +101,15 @@ OPTIONAL_TRIAL_COLUMNS: tuple[Column, ...] = (
         "holding, timeout, other): seconds of the attempt spent in it; a row's sum is its duration_s; NaN where "
         "not recorded (policy rows, collectors without a simulated operator)",
     ),
+    Column(
+        "cpu_s",
+        "float64",
+        "optional: CPU seconds the collection attempt cost (simulation, rendering, operator model; "
+        "``Collector.record``); NaN where not recorded (policy rows, attempts stored before it was)",
+    ),
 )
+#: optional float columns other than the ``time_<activity>_s`` family
+FLOAT_COLUMNS = ("cpu_s",)
 _STR_COLUMNS = ("study", "task", "hand", "collector", "variant", "failure_reason", "param", "trial_id")
 
 INPAINTING_COLUMNS: tuple[Column, ...] = (
@@ -275,7 +283,8 @@ def validate_trials(df: pd.DataFrame, source: str = "trials table") -> pd.DataFr
     out = out[list(TRIAL_COLUMN_NAMES)]
     for c in df.columns:
         if c not in TRIAL_COLUMN_NAMES:
-            out[c] = _parse_float(src[c], c, source) if TIME_COLUMN.match(str(c)) else src[c].to_numpy()
+            out[c] = (_parse_float(src[c], c, source) if TIME_COLUMN.match(str(c)) or c in FLOAT_COLUMNS
+                      else src[c].to_numpy())
 
     bad_study = ~out["study"].isin(STUDIES)
     if bad_study.any():

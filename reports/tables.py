@@ -297,6 +297,9 @@ def collection_time_table(trials: pd.DataFrame, expected: PlanLike = None) -> pd
                 rec[f"{c}: median s"] = _fmt(med)
                 rec[f"{c}: mean s"] = _fmt(mean)
                 rec[f"{c}: demos"] = str(int(nok))
+                cell = rows[rows["collector"] == c] if task == ALL_TASKS_ROW else \
+                    rows[(rows["collector"] == c) & (rows["task"] == task)]
+                rec[f"{c}: CPU s/demo"] = _cpu_per_demo(cell)
         if kin and tel:
             (kmed, kmean), (tmed, tmean) = stats[kin], stats[tel]
             rec["ratio of means (ours)"] = _ratio(kmean, tmean)
@@ -306,11 +309,20 @@ def collection_time_table(trials: pd.DataFrame, expected: PlanLike = None) -> pd
         out.append(rec)
     notes = [
         "times are over successful demonstrations only ('demos' = how many); '—' = no successful demo",
+        "CPU s/demo: the CPU seconds of every attempt of the cell (failed ones too: what collecting costs) over "
+        "its successful demos; '—' where an attempt recorded no cost or none succeeded",
         f"ratio = {kin or 'kinesthetic'} time / {tel or 'teleop'} time; paper ({paper.SOURCE}) gives no "
         "absolute times: "
         + "; ".join(f"{t}: {r.note} ({r.label()})" for t, r in paper.COLLECTION_TIME_RATIO.items()),
     ]
     return _finish(pd.DataFrame(out), title, notes, missing)
+
+
+def _cpu_per_demo(cell: pd.DataFrame) -> str:
+    """CPU seconds of all attempts of a cell over its successes (``cpu_s`` column), or '—'."""
+    if "cpu_s" not in cell or cell.empty or cell["cpu_s"].isna().any() or not cell["success"].any():
+        return _fmt(None)
+    return _fmt(float(cell["cpu_s"].sum()) / int(cell["success"].sum()))
 
 
 def _ratio(a, b) -> str:

@@ -65,7 +65,7 @@ def collect_demos(task: str, hand: str, n: int, seed0: int, height: int, width: 
         env = make_collection_env(collector, task, hand, height, width)
         for s in todo:
             t0 = time.perf_counter()
-            ep = collector.collect(env, task, s)
+            ep = collector.record(env, task, s)
             store.append(ep)
             log(f"demo seed {s}: {'success' if ep.meta['success'] else ep.meta.get('failure_reason')} "
                 f"({ep.meta['duration_s']:.1f} s simulated, {time.perf_counter() - t0:.1f} s wall)")

@@ -28,6 +28,8 @@ def test_collect_appends_resumes_and_summarises(tmp_path, capsys):
     assert s["attempts"] == 3 and s["resumed"] == 2
     store = EpisodeStore.open(out)
     assert len(store) == 3 and [m["seed"] for m in store.metas()] == [0, 1, 2]
+    # the cost per success sums every stored attempt's CPU seconds, resumed ones included
+    assert s["cpu_s_per_success"] == sum(m["cpu_s"] for m in store.metas()) / 3 > 0
 
 
 def test_collect_operator_overrides(tmp_path, capsys):

@@ -63,10 +63,11 @@ def check_episode(ep, env, collector, task, seed):
 def test_short_attempt_gives_a_valid_episode(name, task, hand, tmp_path):
     collector = make_collector(name, max_demo_s=0.3)
     env = make_collection_env(collector, task, hand, H, W)
-    ep = collector.collect(env, task, 3)
+    ep = collector.record(env, task, 3)        # collect, timed
     env.close()
     check_episode(ep, env, collector, task, 3)
     assert not ep.meta["success"] and ep.meta["failure_reason"] == "capped"
+    assert 0 < ep.meta["cpu_s"] < 120
     store = EpisodeStore.create(tmp_path / "s")
     store.append(ep)
     back = EpisodeStore.open(tmp_path / "s").get_episode(0)

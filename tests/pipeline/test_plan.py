@@ -89,3 +89,27 @@ def test_the_state_profile_collects_oracle_demos_with_its_dart_noise_per_task():
     trains = [j for j in plan.jobs if j.kind == "train"]
     assert trains and all(j.params["overrides"]["num_epochs"] == p.policy_overrides["num_epochs"]
                           and j.params["epochs"] is None and j.params["steps"] is None for j in trains)
+
+
+def test_the_demos_profile_collects_kinesthetic_xhand_on_the_nine_tasks_only():
+    p = get_profile("demos")
+    plan = build_plan(p)
+    collects = [j for j in plan.jobs if j.kind == "collect"]
+    assert {j.kind for j in plan.jobs} == {"collect"}, "no preprocessing, training or evaluation"
+    assert {j.params["task"] for j in collects} == set(NINE_TASKS)
+    assert {(j.params["hand"], j.params["collector"]) for j in collects} == {("xhand", "kinesthetic")}
+    for task in NINE_TASKS:
+        seeds = sorted(s for j in collects if j.params["task"] == task for s in j.params["seeds"])
+        assert seeds == list(range(20))
+
+
+def test_bench_help_names_every_registered_profile():
+    import argparse
+
+    from benchmark.app.cli import bench
+    from benchmark.app.pipeline.profiles import PROFILES
+
+    p = argparse.ArgumentParser()
+    bench.add_arguments(p)
+    help_text = next(a.help for a in p._actions if "--profile" in a.option_strings)
+    assert all(name in help_text for name in PROFILES.names())

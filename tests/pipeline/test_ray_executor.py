@@ -116,4 +116,7 @@ def test_smoke_profile_on_ray_gives_the_local_trials_table(cluster, tmp_path):
 
     ray_t, local_t = trials(tmp_path / "ray"), trials(tmp_path / "local")
     assert len(ray_t) > 0 and {"collection", "policy"} <= set(ray_t.study)
-    pd.testing.assert_frame_equal(ray_t, local_t)
+    # every attempt's compute cost is measured, not a result: recorded on both, equal on neither
+    coll = ray_t.study == "collection"
+    assert (ray_t.loc[coll, "cpu_s"] > 0).all() and (local_t.loc[coll, "cpu_s"] > 0).all()
+    pd.testing.assert_frame_equal(ray_t.drop(columns="cpu_s"), local_t.drop(columns="cpu_s"))

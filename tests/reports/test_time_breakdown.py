@@ -71,3 +71,20 @@ def test_summary_json_holds_the_breakdown(built):
     assert {(r["task"], r["collector"]) for r in rows} == {
         (t, c) for t in EXPECTED["studies"]["collection"]["tasks"] for c in ("kinesthetic", "teleop")}
     assert {r["activity"] for r in rows} >= {"moving", "waiting", "timeout", "other"}
+
+
+def test_cpu_per_demo_is_every_attempts_cost_over_the_successes():
+    from reports.schema import validate_trials
+
+    trials = make_trials()
+    coll = trials["study"] == "collection"
+    trials.loc[coll, "cpu_s"] = 2.0
+    trials = validate_trials(trials)
+    time = collection_time_table(trials, EXPECTED).set_index("task")
+    cells = trials[coll].groupby(["task", "collector"])["success"].agg(["sum", "size"])
+    (task, collector), (ok, n) = next((k, v) for k, v in cells.iterrows() if 0 < v["sum"] < v["size"])
+    assert time.loc[task, f"{collector}: CPU s/demo"] == f"{2.0 * n / ok:.1f}"    # failed attempts cost too
+    one = trials.index[coll & (trials["task"] == task) & (trials["collector"] == collector)][0]
+    trials.loc[one, "cpu_s"] = float("nan")            # an attempt without a recorded cost
+    time = collection_time_table(trials, EXPECTED).set_index("task")
+    assert time.loc[task, f"{collector}: CPU s/demo"] == "—"

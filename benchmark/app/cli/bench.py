@@ -8,7 +8,8 @@ HELP = "run the whole benchmark (collect -> preprocess -> train -> eval -> repor
 
 
 def add_arguments(p) -> None:
-    p.add_argument("--profile", default="quick", help="smoke | quick | paper (default quick)")
+    p.add_argument("--profile", default="quick", help="profile (benchmark/app/pipeline/profiles.py): smoke, quick, "
+                                                      "collection, demos, state, paper (default quick)")
     p.add_argument("--out", help="run directory (default runs/<profile>)")
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: number of cores)")
     p.add_argument("--executor", default="local", help="local (default) or ray")

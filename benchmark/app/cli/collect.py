@@ -38,7 +38,8 @@ def collect_seeds(collector, task: str, hand: str, seeds, out, height: int = 96,
                   progress: bool | None = None, desc: str | None = None) -> list[dict]:
     """Collect one attempt per seed into the store at ``out`` (created if missing), skipping seeds
     already recorded there with the same collector, task, hand and operator parameters. Returns one
-    row per seed: seed, success, failure_reason, duration_s, resumed."""
+    row per seed: seed, success, failure_reason, duration_s, cpu_s (None where the stored attempt
+    has none), resumed."""
     from tqdm import tqdm
 
     from benchmark.dataset import EpisodeStore
@@ -54,7 +55,7 @@ def collect_seeds(collector, task: str, hand: str, seeds, out, height: int = 96,
                file=sys.stderr, disable=not show)
     try:
         for s in todo:
-            ep = collector.collect(env, task, int(s))
+            ep = collector.record(env, task, int(s))
             store.append(ep)
             have[int(s)] = ep.meta
             bar.update(1)
@@ -66,14 +67,19 @@ def collect_seeds(collector, task: str, hand: str, seeds, out, height: int = 96,
     todo_set = set(map(int, todo))
     return [{"seed": int(s), "success": bool(have[int(s)]["success"]),
              "failure_reason": have[int(s)].get("failure_reason") or "",
-             "duration_s": float(have[int(s)]["duration_s"]), "resumed": int(s) not in todo_set} for s in seeds]
+             "duration_s": float(have[int(s)]["duration_s"]), "cpu_s": have[int(s)].get("cpu_s"),
+             "resumed": int(s) not in todo_set} for s in seeds]
 
 
 def summarise(rows: list[dict]) -> dict:
     import numpy as np
 
     ok = [r["duration_s"] for r in rows if r["success"]]
+    cpu = [r.get("cpu_s") for r in rows]
+    timed = all(c is not None for c in cpu) and rows
     return {"attempts": len(rows), "successes": len(ok),
+            # the compute cost of the demos: every attempt's CPU seconds, failed ones included
+            "cpu_s_per_success": float(sum(cpu) / len(ok)) if timed and ok else None,
             "failures": dict(Counter(r["failure_reason"] for r in rows if not r["success"])),
             "median_demo_s": float(np.median(ok)) if ok else None,
             "mean_demo_s": float(np.mean(ok)) if ok else None,
@@ -98,6 +104,7 @@ def run(args) -> int:
         emit_json(out)
     else:
         med = "-" if out["median_demo_s"] is None else f"{out['median_demo_s']:.1f} s"
+        cpu = "" if out["cpu_s_per_success"] is None else f", {out['cpu_s_per_success']:.1f} CPU-s per success"
         print(f"{args.collector} {args.task}/{args.hand}: {out['successes']}/{out['attempts']} successes, "
-              f"failures {out['failures'] or '{}'}, median demo {med} -> {args.out}")
+              f"failures {out['failures'] or '{}'}, median demo {med}{cpu} -> {args.out}")
     return 0

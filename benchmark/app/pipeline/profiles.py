@@ -7,6 +7,9 @@
   (Inspire, 48x64 frames): the collection table, where the time goes, and the factor attribution
   on all five tasks (seeds 0-9) (``kinedex-bench bench --profile collection``; ``results-doc`` fills
   ``docs/results_collection.md`` from it). No policy is trained.
+* ``demos`` — kinesthetic XHand attempts on all nine tasks (seeds 0-19, 48x64): what the policy
+  study's demonstrations succeed and cost (``docs/results_demos.md``).
+* ``state`` — the state-mode self-check: policies on privileged state from oracle demos.
 * ``paper`` — the paper's counts: 20 collection attempts, ~100 demos per task (150 for toothpaste
   and syringe), 500 epochs, 20 evaluation trials, 240x320 frames, ResNet-18 encoders; for a GPU
   or a cluster.
@@ -130,6 +133,14 @@ PROFILES.register("quick", Profile(
 PROFILES.register("collection", Profile(
     name="collection", collection_attempts=20, attribution_tasks=COLLECTION_TASKS, attribution_attempts=10,
     policy_tasks=(), tvk_tasks=(), sweep=None, height=48, width=64, attempts_per_job=5))
+
+# demos: the policy study's data source measured alone (issue 16): kinesthetic XHand attempts on
+# all nine tasks, seeds 0-19, 48x64 frames: the success per task and the CPU seconds per
+# successful demonstration (the collection table's "CPU s/demo"), which price the ~1000
+# demonstrations the policy study trains on. No teleop, no attribution, no policy.
+PROFILES.register("demos", Profile(
+    name="demos", collection_tasks=NINE_TASKS, collection_hand="xhand", collectors=("kinesthetic",),
+    collection_attempts=20, policy_tasks=(), tvk_tasks=(), sweep=None, height=48, width=64, attempts_per_job=5))
 
 # state: the state-mode self-check alone (issue 17's first milestone), as policy-check measures it
 # (docs/policy_check.md): bottle, cup and egg picking from 100 oracle attempts each with DART noise,

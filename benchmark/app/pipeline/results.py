@@ -56,13 +56,14 @@ def gather(run_dir: str | Path, jobs: list[Job], done: dict[str, dict]) -> pd.Da
                         if a["seed"] in j.params["seeds"]:
                             rows.append(_row(t["study"], j.params["task"], j.params["hand"], j.params["collector"], "",
                                              a["seed"], a["success"], a["failure_reason"], a["duration_s"],
-                                             t.get("param", ""), t.get("value", "")) | _times(a))
+                                             t.get("param", ""), t.get("value", ""))
+                                        | _times(a) | {"cpu_s": float(a.get("cpu_s", float("nan")))})
         elif j.kind == "eval":
             for tr in r["trials"]:
                 rows.append(_row(j.tags["study"], r["task"], r["hand"], r["collector"], r["variant"], tr["seed"],
                                  tr["success"], tr["failure_reason"], tr["duration_s"]))
     cols = ["study", "task", "hand", "collector", "variant", "seed", "success", "failure_reason", "duration_s",
-            "param", "value", "trial_id", *TIME_COLUMNS]
+            "param", "value", "trial_id", *TIME_COLUMNS, "cpu_s"]
     return pd.DataFrame(rows, columns=cols).drop_duplicates("trial_id")
 
 

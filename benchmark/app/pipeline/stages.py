@@ -45,10 +45,13 @@ def _only(inputs: dict) -> dict:
 
 
 def _attempt_row(meta: dict) -> dict:
-    """What the results keep of an attempt: seed, outcome, duration (s) and, for collectors with a
-    simulated human operator, the seconds per activity (``collector_info["time_by_activity"]``)."""
+    """What the results keep of an attempt: seed, outcome, duration (s), its CPU seconds (``cpu_s``,
+    where recorded) and, for collectors with a simulated human operator, the seconds per activity
+    (``collector_info["time_by_activity"]``)."""
     row = {"seed": int(meta["seed"]), "success": bool(meta["success"]),
            "failure_reason": meta.get("failure_reason") or "", "duration_s": float(meta["duration_s"])}
+    if meta.get("cpu_s") is not None:
+        row["cpu_s"] = float(meta["cpu_s"])
     times = (meta.get("collector_info") or {}).get("time_by_activity")
     if times:
         row["time_by_activity"] = {str(k): float(v) for k, v in times.items()}
@@ -68,7 +71,7 @@ def collect(params: dict, inputs: dict, work: Path) -> dict:
     have = {int(m["seed"]) for m in store.metas()}
     for seed in params["seeds"]:
         if seed not in have:   # an interrupted job resumes after its last committed attempt
-            store.append(collector.collect(env, params["task"], int(seed)))
+            store.append(collector.record(env, params["task"], int(seed)))
     attempts = [_attempt_row(m) for m in store.metas()]
     env.close()
     keys = [k for k in ("front_rgb", "tactile") if k in store.keys]
