@@ -75,20 +75,36 @@ def env_step_vs_mj_step(tasks: tuple[str, ...] | None = None) -> dict:
 
 
 @probe("render")
-def render_cameras(height: int = 96, width: int = 128) -> dict:
+def render_cameras(sizes: tuple[tuple[int, int], ...] = ((96, 128), (48, 64))) -> dict:
+    """Both cameras' render time per frame at each size, against the policy step's physics and
+    against the same cameras drawing round primitives with MuJoCo's default tessellation (the
+    peer of :func:`benchmark.sim.cameras.tessellation`), measured in the same run."""
+    return {f"{h}x{w}": _render_at(h, w) for h, w in sizes}
+
+
+def _render_at(height: int, width: int) -> dict:
+    from benchmark.sim.cameras import DEFAULT_SLICES, DEFAULT_STACKS, Cameras
     from benchmark.sim.world import World, WorldConfig
     from benchmark.tasks import make_task
 
-    w = World(make_task("free_object"), WorldConfig(height=height, width=width))
+    w = World(make_task("bottle_picking"), WorldConfig(height=height, width=width))
     w.reset(0)
     w.observe()
-    cams = w.cameras
-    both = _median_time(lambda: cams.rgb(w.data), repeats=7, number=10)
-    seg = _median_time(lambda: cams.segmentation(w.data), repeats=5, number=5)
-    d = w.data
+    cams, d = w.cameras, w.data
+    both = _median_time(lambda: cams.rgb(d), repeats=7, number=10)
+    seg = _median_time(lambda: cams.segmentation(d), repeats=5, number=5)
     bare = _median_time(lambda: mujoco.mj_step(w.model, d, nstep=50), repeats=7, number=10)
+    slices = [int(w.model.vis.quality.numslices), int(w.model.vis.quality.numstacks)]
+    peer = Cameras(w.model, height, width, slices=(DEFAULT_SLICES, DEFAULT_STACKS))
+    peer.rgb(d)
+    default = _median_time(lambda: peer.rgb(d), repeats=7, number=10)
+    ours, theirs = cams.rgb(d), peer.rgb(d)
+    diff = float(np.mean([np.abs(ours[c].astype(int) - theirs[c].astype(int)).mean() for c in cams.cameras]))
+    peer.close()
     return {"both_cameras_ms": 1e3 * both, "target_ms": 10.0, "segmentation_both_ms": 1e3 * seg,
-            "resolution": f"{height}x{width}", "render_vs_policy_step_physics": both / bare}
+            "render_vs_policy_step_physics": both / bare, "slices_stacks": slices,
+            "default_tessellation_ms": 1e3 * default, "speedup_vs_default_tessellation": default / both,
+            "mean_abs_pixel_change_vs_default": diff}
 
 
 @probe("tactile")

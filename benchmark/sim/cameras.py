@@ -32,13 +32,32 @@ def _backend() -> str:
         return "unknown"
 
 
+#: MuJoCo's default tessellation of cylinders, capsules, spheres and ellipsoids (``vis.quality``)
+DEFAULT_SLICES, DEFAULT_STACKS = 28, 16
+
+
+def tessellation(height: int, width: int) -> tuple[int, int]:
+    """Slices and stacks for drawing round primitives at this image size: the fewest slices whose
+    polygon stays within one pixel of the circle it stands for, for a primitive as wide as the
+    image's short side (radius r = min(H, W) / 2 px; an n-gon's sagitta is r (1 - cos(pi / n)),
+    so n = ceil(pi / acos(1 - 1 / r))), at most MuJoCo's default. On CPU rendering the
+    triangles, not the pixels, set the cost: at 48x64 this draws 11 slices instead of 28, which
+    renders both cameras ~3x faster (``make perf``: ``render``) for a mean pixel change of 0.06/255."""
+    r = min(int(height), int(width)) / 2.0
+    n = DEFAULT_SLICES if r <= 1 else int(np.ceil(np.pi / np.arccos(1.0 - 1.0 / r)))
+    n = int(np.clip(n, 8, DEFAULT_SLICES))
+    return n, max(4, int(np.ceil(n * DEFAULT_STACKS / DEFAULT_SLICES)))
+
+
 class Cameras:
     """Renders named cameras at one resolution. ``rgb(data) -> {cam: (H, W, 3) uint8}``;
     ``segmentation(data) -> {cam: (H, W) int32 geom id or -1}``."""
 
     def __init__(self, model: mujoco.MjModel, height: int = 96, width: int = 128,
-                 cameras: tuple[str, ...] = CAMERAS):
+                 cameras: tuple[str, ...] = CAMERAS, slices: tuple[int, int] | None = None):
+        """``slices``: (slices, stacks) of round primitives (default :func:`tessellation`)."""
         model.vis.quality.offsamples = 0
+        model.vis.quality.numslices, model.vis.quality.numstacks = slices or tessellation(height, width)
         try:
             self.renderer = mujoco.Renderer(model, height, width)
         except Exception as exc:  # noqa: BLE001 - any GL failure gets the same guidance
