@@ -1,7 +1,9 @@
 """Collection throughput: simulated demonstration seconds per wall-clock second, with rendering
 (both cameras, operator masks) at the policy rate, for the kinesthetic and teleop collectors on
 one task; the bare simulator (mj_step of the same number of physics steps) in the same run as
-the reference. Retargeting timings are measured by :func:`retargeting.perf.perf_retargeting`."""
+the reference, and the shares of an attempt's time spent rendering, in the physics and in the
+rest (the operator model and the interface). Retargeting timings are measured by
+:func:`retargeting.perf.perf_retargeting`."""
 
 from __future__ import annotations
 
@@ -25,6 +27,7 @@ def perf_collection(task: str | None = None, hand: str = "inspire", seconds: flo
         c = make_collector(name, max_demo_s=seconds)
         env = make_collection_env(c, task, hand, height, width)
         c.collect(env, task, seed)                     # warm-up: renderer, tables, caches
+        render = _time_rendering(env.world.cameras)
         t = time.perf_counter()
         ep = c.collect(env, task, seed)
         wall = time.perf_counter() - t
@@ -38,9 +41,31 @@ def perf_collection(task: str | None = None, hand: str = "inspire", seconds: flo
         bare = time.perf_counter() - t
         out[name] = {"sim_s": sim, "wall_s": wall, "demo_s_per_wall_s": sim / wall, "frames": len(ep.data["time"]),
                      "ms_per_frame": 1e3 * wall / len(ep.data["time"]), "bare_mj_step_s": bare,
-                     "ratio_vs_bare_physics": wall / max(bare, 1e-9), "target_demo_s_per_wall_s": 2.0}
+                     "ratio_vs_bare_physics": wall / max(bare, 1e-9), "target_demo_s_per_wall_s": 2.0,
+                     # where an attempt's time goes: rendering (both cameras and the operator masks),
+                     # the physics (the bare mj_step of the same steps), the rest (the operator
+                     # model, the interface, tactile sensing, recording)
+                     "share_rendering": render[0] / wall, "share_physics": bare / wall,
+                     "share_rest": 1.0 - (render[0] + bare) / wall}
         env.close()
     return out
+
+
+def _time_rendering(cams) -> list[float]:
+    """Wrap ``cams``' render calls (instance attributes over the methods) to sum their wall
+    seconds into the returned one-element list."""
+    spent = [0.0]
+    for name in ("rgb", "segmentation"):
+        fn = getattr(cams, name)
+
+        def timed(*a, _fn=fn, **k):
+            t = time.perf_counter()
+            try:
+                return _fn(*a, **k)
+            finally:
+                spent[0] += time.perf_counter() - t
+        setattr(cams, name, timed)
+    return spent
 
 
 __all__ = ["perf_collection"]
