@@ -26,9 +26,32 @@ SEEDS = range(PROFILE.collect_seed0, PROFILE.collect_seed0 + PROFILE.collection_
 CPU_S_PER_SUCCESS = 15 * 60 / 100
 
 #: task -> the measured count below 18/20 and its traced mechanism (docs/results_demos.md)
-SHORT: dict[str, str] = {}
-#: task -> the measured cost above the budget
-SLOW: dict[str, str] = {}
+SHORT: dict[str, str] = {
+    "cap_twisting": "0/20 (11 bottle_dropped, 9 gave_up). Seed 0: each 80 deg regrasp turn of the wrist turns the "
+                    "cap 28-33 deg (Inspire: 46 deg), the fingers' joints winding up and the pads slipping round "
+                    "it; 1.25 turns need ~16 cycles, turns time out from the third on",
+    "nut_tightening": "17/20 (seeds 11, 16, 19 give up at 120 s); not traced",
+    "peg_insertion": "0/20 (19 peg_dropped). Seeds 0, 1: align passes on the seen error (< 0.8 mm) 2 mm off the "
+                     "hole (1.5 mm clearance); the scrape in the hole reads as an unexpected load (39-66 stops), the "
+                     "peg goes in tilted 10-17 deg and slips from the pinch, and the re-approach knocks a peg off the "
+                     "table. Marking insert as pressing lets seeds 0, 1 seat the first peg; then the opening thumb "
+                     "(43 mm below the tcp when open) strikes the next peg on the approach",
+    "charger_plugging": "13/20 (7 dropped after a not_done retry). Seed 2: align ends on the seen error with the "
+                        "blades 2.3 mm off across their 1.5 mm thickness (0.6 mm clearance, 1.2 mm lead-in); the "
+                        "seat's spiral stays inside its 4 mm tolerance and moves nothing, and a lateral push rolls "
+                        "the plug about the pinch axis instead of sliding its tips",
+    "syringe_pressing": "12/20 (5 knocked_off, 2 barrel_slipped, 1 dropped). Seed 3: the first pad to touch shoves "
+                        "the 18 g syringe 12 mm along its rails in 0.1 s, before the reflex latency stops the "
+                        "closing fingers; closing onto the predicted contact in guarded steps (gentle_grasp) gave "
+                        "5/10 against 7/10 on seeds 0-9: contact comes before the predicted closure",
+}
+#: task -> the measured cost above the budget (profile demos, docs/results_demos.md)
+SLOW: dict[str, str] = {
+    "cap_twisting": "no successful demo (an attempt costs ~33 CPU-s: 67 s of simulated teaching)",
+    "peg_insertion": "no successful demo",
+    "charger_plugging": "10.4 CPU-s per success: 13 of 20 succeed, at 6.7 CPU-s per attempt",
+    "nut_tightening": "20.8 CPU-s per success: a 46 s demo (median), 17 of 20 succeed",
+}
 
 
 @cache
