@@ -26,7 +26,8 @@ def test_attempt_rows_keep_the_time_by_activity_and_gather_makes_tidy_columns(tm
                   "trials": [{"seed": 0, "success": True, "failure_reason": "", "duration_s": 8.0}]}}
     t = gather(tmp_path, [job, ev], done)
     assert TIME_COLUMNS == tuple(f"time_{a}_s" for a in ACTIVITIES)
-    assert list(t.columns[-len(TIME_COLUMNS):]) == list(TIME_COLUMNS)
+    assert list(t.columns[-len(TIME_COLUMNS) - 1:]) == [*TIME_COLUMNS, "cpu_s"]
+    assert t["cpu_s"].isna().all(), "these attempts recorded no compute cost"
     first = t.iloc[0]
     assert first["time_moving_s"] == 1.0 and first["time_waiting_s"] == 1.2
     assert math.isclose(sum(first[c] for c in TIME_COLUMNS), first["duration_s"])
