@@ -41,8 +41,8 @@ def tessellation(height: int, width: int) -> tuple[int, int]:
     polygon stays within one pixel of the circle it stands for, for a primitive as wide as the
     image's short side (radius r = min(H, W) / 2 px; an n-gon's sagitta is r (1 - cos(pi / n)),
     so n = ceil(pi / acos(1 - 1 / r))), at most MuJoCo's default. On CPU rendering the
-    triangles, not the pixels, set the cost: at 48x64 this draws 11 slices instead of 28, which
-    renders both cameras ~3x faster (``make perf``: ``render``) for a mean pixel change of 0.06/255."""
+    triangles, not the pixels, set the cost: at 48x64 this draws 11 slices instead of 28;
+    ``make perf`` (``render``) measures the speed-up and the pixel change against the default."""
     r = min(int(height), int(width)) / 2.0
     n = DEFAULT_SLICES if r <= 1 else int(np.ceil(np.pi / np.arccos(1.0 - 1.0 / r)))
     n = int(np.clip(n, 8, DEFAULT_SLICES))

@@ -76,10 +76,9 @@ def summarise(rows: list[dict]) -> dict:
 
     ok = [r["duration_s"] for r in rows if r["success"]]
     cpu = [r.get("cpu_s") for r in rows]
-    timed = all(c is not None for c in cpu) and rows
     return {"attempts": len(rows), "successes": len(ok),
             # the compute cost of the demos: every attempt's CPU seconds, failed ones included
-            "cpu_s_per_success": float(sum(cpu) / len(ok)) if timed and ok else None,
+            "cpu_s_per_success": float(sum(cpu) / len(ok)) if ok and None not in cpu else None,
             "failures": dict(Counter(r["failure_reason"] for r in rows if not r["success"])),
             "median_demo_s": float(np.median(ok)) if ok else None,
             "mean_demo_s": float(np.mean(ok)) if ok else None,
