@@ -70,6 +70,7 @@ class ScrewState:
     """Run-time access to one screw: joint positions, the thread equality, its axial load."""
 
     def __init__(self, model: mujoco.MjModel, joints: ScrewJoints):
+        self.model = model
         self.slide_q = int(model.jnt_qposadr[model.joint(joints.slide).id])
         self.hinge_q = int(model.jnt_qposadr[model.joint(joints.hinge).id])
         self.slide_v = int(model.jnt_dofadr[model.joint(joints.slide).id])
@@ -95,6 +96,25 @@ class ScrewState:
         rows = np.flatnonzero((data.efc_type[:n] == mujoco.mjtConstraint.mjCNSTR_LIMIT_JOINT)
                               & (data.efc_id[:n] == self.hinge_id))
         return float(np.abs(data.efc_force[rows]).sum()) if rows.size else 0.0
+
+    def stop_torque(self, data: mujoco.MjData) -> float:
+        """Torque (N m) that turns the part against a stop: while the hinge's limit is active, the
+        hinge's share of the thread's and the stop's constraint forces (limit, dry friction, the
+        screw equality), 0 otherwise. The limit row alone is not it: at rest MuJoCo shares a
+        static torque between the limit and the dry-friction rows in no physical proportion
+        (0.06 N m applied to a seated nut: 0.114 in the limit and -0.054 in the friction, measured)."""
+        n = data.nefc
+        if n == 0:
+            return 0.0
+        typ, ids = data.efc_type[:n], data.efc_id[:n]
+        lim = (typ == mujoco.mjtConstraint.mjCNSTR_LIMIT_JOINT) & (ids == self.hinge_id)
+        if not lim.any():
+            return 0.0
+        rows = (lim | ((typ == mujoco.mjtConstraint.mjCNSTR_FRICTION_DOF) & (ids == self.hinge_v))
+                | ((typ == mujoco.mjtConstraint.mjCNSTR_EQUALITY) & (ids == self.eq)))
+        res = np.zeros(self.model.nv)
+        mujoco.mj_mulJacTVec(self.model, data, res, np.where(rows, data.efc_force[:n], 0.0))
+        return float(abs(res[self.hinge_v]))
 
     def axial_load(self, data: mujoco.MjData) -> float:
         """Magnitude of the thread's constraint force along the axis (N): the load on the flanks."""

@@ -13,11 +13,21 @@ pushing the nut down loads the flanks, so the press the operator needs to seat i
 harder to turn. The seat is a hinge limit at the angle where the face meets the ring (a
 joint-equality thread is too soft in rotation to be stopped by a contact, see ``_screw``).
 
+Preload. A hinge limit stops the turn but, unlike a real thread, turns none of the torque against
+it into tension: the washer's contact sees only what the hand presses. A nut turned against its
+seat stretches the bolt: ``T = T_run + K d F`` (VDI 2230, with the free-running torque as its
+prevailing torque; ``K`` the nut factor, ``d`` the nominal diameter) gives the clamp ``F`` of the
+torque ``T`` against the seat. ``clamp`` is the washer's contact force plus ``(T - T_run) / (K d)``,
+``T`` read from the thread's and the seat's constraint forces at that instant
+(``ScrewState.stop_torque``). The preload is read, not applied: as a force on the nut it would
+reach the seat's hinge limit through the thread's helix and raise the torque it is computed from
+(measured: a runaway to 100-200 N from 0.06 N m).
+
 Seated (success), read from simulated forces: the nut's face is within ``seat_tol`` of the ring,
-pressed onto it with at least ``seat_force`` (ring contact sensor) while being turned against
-the seat with at least ``seat_torque`` (hinge limit torque), all three for ``seat_hold_s``.
-Turning alone brings the nut down but does not press it (the coupling cannot turn torque into
-clamp); pressing alone does not move it (the loaded thread is self-locking). Failures:
+clamped onto it with at least ``seat_force`` (``clamp``) while being turned against the seat with
+at least ``seat_torque`` (``stop_torque``), all three for ``seat_hold_s``. Turning brings the nut
+down and, against the seat, clamps it (with ``K d`` = 4 mm, 5 N of clamp takes 0.02 N m beyond
+the running torque); pressing alone does not move it (the loaded thread is self-locking). Failures:
 ``nut_dropped`` (unscrewed past the end of the stud: it comes off), ``timeout``.
 Randomisation: post position +-3 cm in x and y around (0.53, 0), the nut's flats at any angle,
 start 1.25-1.75 turns above the seat.
@@ -148,7 +158,7 @@ class NutTightening(Task):
         if self.seated:
             return
         if (self.face_height(data) <= p.seat_tol and self.clamp(data) >= p.seat_force
-                and self.screw.limit_torque(data) >= p.seat_torque):
+                and self.screw.stop_torque(data) >= p.seat_torque):
             if self.seat_since < 0:
                 self.seat_since = data.time
             self.seated = data.time - self.seat_since >= p.seat_hold_s - 1e-9
@@ -161,8 +171,18 @@ class NutTightening(Task):
         return self.screw.rise(data)
 
     def clamp(self, data) -> float:
-        """Contact force between washer and nut (N)."""
+        """Clamp of the nut on its seat (N): the washer's contact force plus the preload
+        ``T / (K d)`` of the torque ``T`` turning the nut against the seat (module docstring)."""
+        return self.contact_clamp(data) + self.preload(data)
+
+    def contact_clamp(self, data) -> float:
+        """Contact force between washer and nut (N): what presses the face onto the ring."""
         return float(np.linalg.norm(self.clamp_sensor.net_force(data)))
+
+    def preload(self, data) -> float:
+        """Bolt tension of the torque against the seat (N), ``(T - T_run) / (K d)``."""
+        p = self.params
+        return max(0.0, self.screw.stop_torque(data) - p.run_torque) / (p.nut_factor * 2 * p.bolt_radius)
 
     def status(self, model, data, t):
         if self.dropped:

@@ -30,7 +30,6 @@ SHORT: dict[str, str] = {
     "cap_twisting": "0/20 (11 bottle_dropped, 9 gave_up). Seed 0: each 80 deg regrasp turn of the wrist turns the "
                     "cap 28-33 deg (Inspire: 46 deg), the fingers' joints winding up and the pads slipping round "
                     "it; 1.25 turns need ~16 cycles, turns time out from the third on",
-    "nut_tightening": "17/20 (seeds 11, 16, 19 give up at 120 s); not traced",
     "peg_insertion": "0/20 (19 peg_dropped). Seeds 0, 1: align passes on the seen error (< 0.8 mm) 2 mm off the "
                      "hole (1.5 mm clearance); the scrape in the hole reads as an unexpected load (39-66 stops), the "
                      "peg goes in tilted 10-17 deg and slips from the pinch, and the re-approach knocks a peg off the "
@@ -50,7 +49,7 @@ SLOW: dict[str, str] = {
     "cap_twisting": "no successful demo (an attempt costs ~33 CPU-s: 67 s of simulated teaching)",
     "peg_insertion": "no successful demo",
     "charger_plugging": "10.4 CPU-s per success: 13 of 20 succeed, at 6.7 CPU-s per attempt",
-    "nut_tightening": "20.8 CPU-s per success: a 46 s demo (median), 17 of 20 succeed",
+    "nut_tightening": "12.4 CPU-s per success (beside one other job): a 38 s demo (median), 20 of 20 succeed",
 }
 
 

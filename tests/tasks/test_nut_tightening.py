@@ -1,5 +1,5 @@
-"""nut_tightening: the thread (pitch, self-locking, load-dependent friction), seating needs turning
-and pressing, the nut coming off the bolt, one oracle episode. Wrenches are applied directly
+"""nut_tightening: the thread (pitch, self-locking, load-dependent friction), seating by the torque against the seat
+(torque-tension), the nut coming off the bolt, one oracle episode. Wrenches are applied directly
 with ``data.xfrc_applied`` (torque about world z: negative = clockwise seen from above)."""
 
 from __future__ import annotations
@@ -76,17 +76,29 @@ def test_thread_friction_rises_with_the_axial_load(env):
     assert m.dof_frictionloss[t.screw.hinge_v] > 1.5 * t.params.run_torque
 
 
-def test_seating_needs_turning_and_pressing(env):
+def test_turning_against_the_seat_clamps_it_by_the_torque_tension_relation(env):
+    """T = T_run + K d F: the torque against the seat is read from the thread's and the seat's constraint
+    forces (the applied torque, at rest), and its preload is the clamp; too little torque does not
+    seat it, pressing alone does not move it (test_thread_is_self_locking)."""
     t, d = env.task, env.world.data
-    # turning alone brings the face down to the seat but does not press it on
+    kd = t.params.nut_factor * 2 * t.params.bolt_radius
     env.reset(seed=0)
-    assert _drive(env, [0, 0, 0, 0, 0, -0.15], 2.0) == "running"
+    t.params.seat_hold_s, hold = 100.0, t.params.seat_hold_s       # watch it settle, not the success
+    try:
+        _drive(env, [0, 0, 0, 0, 0, -0.06], 1.5)
+        assert t.face_height(d) < t.params.seat_tol
+        assert t.screw.stop_torque(d) == pytest.approx(0.06, rel=0.02)
+        assert t.clamp(d) == pytest.approx(t.contact_clamp(d) + (0.06 - t.params.run_torque) / kd, rel=0.05)
+        assert t.contact_clamp(d) < 1.0                             # the nut's weight: nothing presses it
+    finally:
+        t.params.seat_hold_s = hold
+    env.reset(seed=0)
+    assert _drive(env, [0, 0, 0, 0, 0, -(t.params.run_torque + 1.5 * t.params.seat_force * kd)], 2.0) == "success"
+    # a torque whose clamp stays below seat_force: at the seat, tight, not seated
+    env.reset(seed=0)
+    assert _drive(env, [0, 0, 0, 0, 0, -(t.params.run_torque + 0.6 * t.params.seat_force * kd)], 3.0) == "running"
     assert t.face_height(d) < t.params.seat_tol and not t.seated
-    assert t.screw.limit_torque(d) > t.params.seat_torque             # it is tight against its stop
-    # turning while pressing seats it
-    env.reset(seed=0)
-    assert _drive(env, [0, 0, -10.0, 0, 0, -0.15], 2.0) == "success"
-    assert t.clamp(d) >= t.params.seat_force
+    assert t.clamp(d) < t.params.seat_force
 
 
 def test_nut_unscrewed_off_the_bolt_is_dropped(env):
