@@ -198,9 +198,14 @@ class SyringePressing(Task):
         rot = top_grasp(yaw, SYRINGE_PITCH)
         heading = np.array([np.cos(yaw), np.sin(yaw), 0.0])
         grasp = front - FRONT_AHEAD * heading + [0, 0, AXIS_BELOW]
-        pre = np.array([0.0, 0.2, 0.2, 0.0, 0.0])
+        # the aperture pre-shaped alike for thumb and fingers, so that they arrive at the syringe's
+        # two ends together: preshaped ahead of the thumb, the fingers met the barrel first and
+        # shoved the 18 g syringe 9-12 mm along its rails before the thumb caught it (measured)
+        pre = np.array([0.2, 0.2, 0.2, 0.0, 0.0])
         close = np.array([1.0, 1.0, 1.0, 0.0, 0.0])
-        hold = np.array([2.0, 1.5, 1.5, 0.0, 0.0])
+        # end to end, the thumb opposes both fingers along one axis: its force is theirs summed, or
+        # the grip pushes the syringe towards the thumb until the hand's compliance takes the rest
+        hold = np.array([3.0, 1.5, 1.5, 0.0, 0.0])
         press = np.array([14.0, 4.0, 4.0, 0.0, 0.0])
         return Skill([
             Phase("approach", grasp + [0, 0, 0.08], rot, closure=pre, tol=0.01),

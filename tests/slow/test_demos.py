@@ -39,10 +39,6 @@ SHORT: dict[str, str] = {
                         "blades 2.3 mm off across their 1.5 mm thickness (0.6 mm clearance, 1.2 mm lead-in); the "
                         "seat's spiral stays inside its 4 mm tolerance and moves nothing, and a lateral push rolls "
                         "the plug about the pinch axis instead of sliding its tips",
-    "syringe_pressing": "12/20 (5 knocked_off, 2 barrel_slipped, 1 dropped). Seed 3: the first pad to touch shoves "
-                        "the 18 g syringe 12 mm along its rails in 0.1 s, before the reflex latency stops the "
-                        "closing fingers; closing onto the predicted contact in guarded steps (gentle_grasp) gave "
-                        "5/10 against 7/10 on seeds 0-9: contact comes before the predicted closure",
 }
 #: task -> the measured cost above the budget (profile demos, docs/results_demos.md)
 SLOW: dict[str, str] = {
