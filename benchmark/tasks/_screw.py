@@ -25,6 +25,9 @@ import numpy as np
 from .base import Percept, Phase, SceneState
 from .common import top_grasp
 
+#: half the forearm rotation a twist uses, rad: the functional arc of daily activities is 50 deg of
+#: pronation to 50 deg of supination (Morrey, Askew & Chao, J Bone Joint Surg Am 63:872, 1981)
+TWIST_HALF_ARC = np.radians(50.0)
 THREAD_SOLREF = (0.004, 1.0)
 #: impedance at MuJoCo's maximum (0.9999): with (0.99, 0.999) a 20 N push on a nut held by its
 #: thread friction violates the coupling by 1.6 mm, with these 0.16 mm (measured)
@@ -180,7 +183,7 @@ def arc_update(axis_of: Callable[[SceneState], np.ndarray], yaw_of_scene: Callab
 def twist_cycles(n: int, axis_of: Callable[[SceneState], np.ndarray], geo: PinchGeometry,
                  yaw_from: Callable[[SceneState], float], yaw_to: float, closure: np.ndarray, grip: np.ndarray,
                  release_closure: np.ndarray, stop: Callable[[SceneState], bool], scene: SceneState,
-                 press: float = 0.0, hold_s: float = 0.3) -> list[Phase]:
+                 press: float = 0.0, hold_s: float = 0.3, turn_tol: float = 0.015) -> list[Phase]:
     """``n`` regrasp cycles: close on the part at heading ``yaw_from(scene)``, turn the wrist to
     ``yaw_to`` about the part's vertical axis ``axis_of(scene)`` (a point on it at contact height),
     open to ``release_closure``, turn back. Targets are re-computed from the perceived scene every
@@ -217,9 +220,13 @@ def twist_cycles(n: int, axis_of: Callable[[SceneState], np.ndarray], geo: Pinch
             Phase(f"squeeze_{i}", *nominal_from, closure=closure, grip_force=grip, tol=0.006, hold_s=hold_s,
                   timeout_s=3.0, skip_if=skip, update=arc_update(axis_of, yaw_from, geo, press=press),
                   meta={"thread": True}),
-            Phase(f"turn_{i}", *nominal_to, closure=closure, grip_force=grip, tol=0.006, timeout_s=4.0,
+            # the turn is judged by the hand's heading: the held part fixes where the hand can be, off
+            # the pinch pose by as far as the fingers wind up under the part's torque (6-10 mm at the
+            # end of a cap turn, measured; at 6 mm the turn and the release ended on their timeouts)
+            Phase(f"turn_{i}", *nominal_to, closure=closure, grip_force=grip, tol=turn_tol, timeout_s=4.0,
                   skip_if=skip, update=arc_update(axis_of, fixed_to, geo, press=press), meta={"thread": True}),
-            Phase(f"release_{i}", *nominal_to, closure=release_closure, tol=0.006, timeout_s=2.0, skip_if=skip,
+            # opening the fingers where the turn left the hand
+            Phase(f"release_{i}", *nominal_to, closure=release_closure, tol=turn_tol, timeout_s=2.0, skip_if=skip,
                   update=arc_update(axis_of, fixed_to, geo)),
             Phase(f"back_{i}", *nominal_from, closure=release_closure, tol=0.006, timeout_s=4.0, skip_if=skip,
                   update=arc_update(axis_of, yaw_from, geo)),

@@ -15,7 +15,7 @@ to be lifted along the bottle's axis.
 The torque reaches the cap only through the finger pads' friction: thumb against index and
 middle on a 38 mm cap, so the grip force sets the torque that can be transmitted
 (mu * sum(N) * r, about 0.38 N m at 10 + 5 + 5 N). The skill unscrews in regrasp cycles (grasp,
-squeeze, turn the wrist from -40 to +40 deg about the cap's axis, open, turn back) until the
+squeeze, turn the wrist from -50 to +50 deg about the cap's axis, open, turn back) until the
 perceived thread is off, then lifts.
 
 Success: the thread is off and the cap's lower rim is ``lift_height`` above the bottle mouth.
@@ -32,9 +32,14 @@ import numpy as np
 from benchmark.sim.geometry import axis_angle_mat, mat_to_quat
 from benchmark.sim.scene import TABLE_TOP
 
-from ._screw import PinchGeometry, ScrewState, add_screw, held, pinch_pose, twist_cycles
+from ._screw import TWIST_HALF_ARC, PinchGeometry, ScrewState, add_screw, held, pinch_pose, twist_cycles
 from .base import Phase, Pose, SceneState, Skill, Status, Task, TaskParams, register_task
 from .common import GEOM, add_geom, add_object, set_free_pose, tilt_deg, uniform
+
+#: the fraction of a wrist turn that turns the cap, for the number of cycles planned: a bound, not
+#: an estimate (measured 34-46 deg of 100 deg, less in a cycle that slips); the operator twists
+#: until the cap is seen off, and at ~4 s a cycle the bound lies beyond the give-up time
+CAP_PER_WRIST_TURN = 0.2
 
 
 @dataclass
@@ -157,10 +162,13 @@ class CapTwisting(Task):
     def skill(self, scene: SceneState, hand) -> Skill:
         cap = scene.objects["cap"].pos                       # on the axis, at the cap's mid-height
         geo = PinchGeometry()
-        # counter-clockwise (seen from above) unscrews: turn from -40 to +40 deg of hand heading
-        yaw_from, yaw_to = np.radians(-40.0), np.radians(40.0)
+        # counter-clockwise (seen from above) unscrews: turn the hand's heading through the
+        # forearm's functional arc, -50 to +50 deg
+        yaw_from, yaw_to = -TWIST_HALF_ARC, TWIST_HALF_ARC
         remaining = 2 * np.pi * scene.values["thread_turns"] - scene.values["cap_angle"]
-        n = int(np.ceil(remaining / (0.7 * (yaw_to - yaw_from)))) + 3
+        # she twists until the cap comes loose, not a counted number of times (the cycles left over
+        # are skipped once it is off): lifting a cap still on its thread pulls the bottle out
+        n = int(np.ceil(remaining / (CAP_PER_WRIST_TURN * (yaw_to - yaw_from)))) + 3
         close = np.array([1.0, 1.0, 1.0, 0.0, 0.0])
         grip = np.array([10.0, 5.0, 5.0, 0.0, 0.0])
         release = np.array([0.3, 0.45, 0.45, 0.0, 0.0])

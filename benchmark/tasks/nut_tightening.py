@@ -43,7 +43,7 @@ from benchmark.sim.contact import REDUCE_NETFORCE, ContactReader, add_contact_se
 from benchmark.sim.geometry import axis_angle_mat, mat_to_quat
 from benchmark.sim.scene import TABLE_TOP
 
-from ._screw import PinchGeometry, ScrewState, add_screw, held, pinch_pose, twist_cycles
+from ._screw import TWIST_HALF_ARC, PinchGeometry, ScrewState, add_screw, held, pinch_pose, twist_cycles
 from .base import Phase, Pose, SceneState, Skill, Status, Task, TaskParams, register_task
 from .common import GEOM, add_geom, uniform, yaw_of
 
@@ -205,15 +205,16 @@ class NutTightening(Task):
     def skill(self, scene: SceneState, hand) -> Skill:
         nut = scene.objects["nut"].pos
         geo = PinchGeometry()
-        # clockwise (seen from above) tightens: from a heading near +40 deg to -40 deg. The pads go
-        # on two opposite flats: the grasp heading is the flat normal nearest to +40 deg
-        yaw_to = np.radians(-40.0)
+        # clockwise (seen from above) tightens: through the forearm's functional arc, from a heading
+        # near +50 deg to -50 deg. The pads go on two opposite flats: the grasp heading is the flat
+        # normal nearest to +50 deg (20-80 deg: a turn of 70-130 deg)
+        yaw_to = -TWIST_HALF_ARC
 
         def yaw_from(s: SceneState) -> float:
             flat = yaw_of(s.objects["nut"].mat)
-            return flat + np.round((np.radians(40.0) - flat) / (np.pi / 3)) * (np.pi / 3)
+            return flat + np.round((TWIST_HALF_ARC - flat) / (np.pi / 3)) * (np.pi / 3)
 
-        n = int(np.ceil(2 * np.pi * scene.values["nut_turns_left"] / (0.6 * np.radians(80.0)))) + 4
+        n = int(np.ceil(2 * np.pi * scene.values["nut_turns_left"] / (0.6 * 2 * TWIST_HALF_ARC))) + 4
         close = np.array([1.0, 1.0, 1.0, 0.0, 0.0])
         grip = np.array([8.0, 4.0, 4.0, 0.0, 0.0])
         release = np.array([0.3, 0.45, 0.45, 0.0, 0.0])
