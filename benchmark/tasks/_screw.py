@@ -187,9 +187,12 @@ def twist_cycles(n: int, axis_of: Callable[[SceneState], np.ndarray], geo: Pinch
     """``n`` regrasp cycles: close on the part at heading ``yaw_from(scene)``, turn the wrist to
     ``yaw_to`` about the part's vertical axis ``axis_of(scene)`` (a point on it at contact height),
     open to ``release_closure``, turn back. Targets are re-computed from the perceived scene every
-    step (the part moves along its axis as it turns; a hexagon is regrasped on its flats). While
-    the fingers close on the part the hand holds its height (``press=0``), as it does squeezing and
-    turning: the part the closing fingers push rises with the hand, and servoing the hand to the
+    step (the part moves along its axis as it turns; a hexagon is regrasped on its flats). The
+    fingers close on the part at its seen height: holding the hand's own height instead, the
+    regrasps drifted cycle by cycle (cap, XHand: seed 0 down until the pads closed on the bottle's
+    neck under the cap and the lift pulled the bottle out; seed 2 up off the cap after the open
+    fingers caught the neck turning back). Squeezing and turning, the hand holds
+    its height (``press=0``): the part held rises with the hand, and servoing the hand to the
     part's seen height would chase it up, pulling the bottle from its holder.
 
     ``stop(scene)`` is the perceived end condition (e.g. the cap's thread is off): every phase of
@@ -216,7 +219,7 @@ def twist_cycles(n: int, axis_of: Callable[[SceneState], np.ndarray], geo: Pinch
             # guarded closing without a force target, then the squeeze: the force-informed offset
             # is applied from the contact posture (applied while closing, it is spent in free motion)
             Phase(f"grasp_{i}", *nominal_from, closure=closure, tol=0.006, timeout_s=3.0, skip_if=skip,
-                  update=arc_update(axis_of, yaw_from, geo, press=0.0), meta={"touch": True}),
+                  update=arc_update(axis_of, yaw_from, geo), meta={"touch": True}),
             Phase(f"squeeze_{i}", *nominal_from, closure=closure, grip_force=grip, tol=0.006, hold_s=hold_s,
                   timeout_s=3.0, skip_if=skip, update=arc_update(axis_of, yaw_from, geo, press=press),
                   meta={"thread": True}),

@@ -27,11 +27,11 @@ CPU_S_PER_SUCCESS = 15 * 60 / 100
 
 #: task -> the measured count below 18/20 and its traced mechanism (docs/results_demos.md)
 SHORT: dict[str, str] = {
-    "cap_twisting": "10/20 (6 bottle_dropped, 4 gave_up). The thread is off and the lift pulls the bottle from "
-                    "its holder (seeds 0, 2), a turn tips it (seeds 8, 10, 14), or the open fingers catch the cap "
-                    "and the neck turning back (back-phase contact stops) until the give-up time (seeds 4, 5, 9, 19). "
-                    "Each 100 deg wrist turn turns the cap 34-46 deg: the pads creep round it (MuJoCo's soft "
-                    "friction; with noslip_iterations 10: 58-76 deg) and the fingers wind up",
+    "cap_twisting": "15/20 (3 bottle_dropped, 2 gave_up). A bottle jammed tilted in its holder is pulled out "
+                    "(seeds 5, 11, 14), or the open fingers catch the cap and the neck turning back (back-phase "
+                    "contact stops) until the give-up time (seeds 13, 17). Each 100 deg wrist turn turns the cap "
+                    "34-46 deg: the pads creep round it (MuJoCo's soft friction; with noslip_iterations 10: "
+                    "58-76 deg) and the fingers wind up",
     "peg_insertion": "0/20 (19 peg_dropped). Seeds 0, 1: align passes on the seen error (< 0.8 mm) 2 mm off the "
                      "hole (1.5 mm clearance); the scrape in the hole reads as an unexpected load (39-66 stops), the "
                      "peg goes in tilted 10-17 deg and slips from the pinch, and the re-approach knocks a peg off the "
@@ -44,10 +44,10 @@ SHORT: dict[str, str] = {
 }
 #: task -> the measured cost above the budget (profile demos, docs/results_demos.md)
 SLOW: dict[str, str] = {
-    "cap_twisting": "55 CPU-s per success (beside one other job): 10 of 20 succeed, a 94 s demo (median)",
+    "cap_twisting": "35 CPU-s per success (beside one other job): 15 of 20 succeed, a 93 s demo (median)",
     "peg_insertion": "no successful demo",
     "charger_plugging": "10.4 CPU-s per success: 13 of 20 succeed, at 6.7 CPU-s per attempt",
-    "nut_tightening": "12.4 CPU-s per success (beside one other job): a 38 s demo (median), 20 of 20 succeed",
+    "nut_tightening": "8.1 CPU-s per success beside one other job (which inflates it): a 33 s demo (median)",
 }
 
 
