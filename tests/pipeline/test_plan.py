@@ -103,6 +103,17 @@ def test_the_demos_profile_collects_kinesthetic_xhand_on_the_nine_tasks_only():
         assert seeds == list(range(20))
 
 
+def test_the_demos_inspire_profile_collects_kinesthetic_inspire_on_the_four_tasks_beyond_the_collection_five():
+    from benchmark.app.pipeline.profiles import COLLECTION_TASKS
+
+    collects = [j for j in build_plan(get_profile("demos_inspire")).jobs if j.kind == "collect"]
+    tasks = {j.params["task"] for j in collects}
+    assert tasks == set(NINE_TASKS) - set(COLLECTION_TASKS) and len(tasks) == 4
+    assert {(j.params["hand"], j.params["collector"]) for j in collects} == {("inspire", "kinesthetic")}
+    assert all(sorted(s for j in collects if j.params["task"] == t for s in j.params["seeds"]) == list(range(20))
+               for t in tasks)
+
+
 def test_bench_help_names_every_registered_profile():
     import argparse
 

@@ -26,6 +26,8 @@ from policies.variants import BUILTIN_VARIANTS
 NINE_TASKS = ("bottle_picking", "cup_picking", "egg_picking", "cap_twisting", "nut_tightening", "peg_insertion",
               "charger_plugging", "toothpaste_squeezing", "syringe_pressing")
 COLLECTION_TASKS = ("bottle_picking", "cup_picking", "cap_twisting", "charger_plugging", "syringe_pressing")
+#: the tasks beyond the paper's collection five (the policy study's other four)
+BEYOND_COLLECTION = tuple(t for t in NINE_TASKS if t not in COLLECTION_TASKS)
 VARIANTS = BUILTIN_VARIANTS     # every built-in variant (policies.variants)
 
 
@@ -141,6 +143,11 @@ PROFILES.register("collection", Profile(
 PROFILES.register("demos", Profile(
     name="demos", collection_tasks=NINE_TASKS, collection_hand="xhand", collectors=("kinesthetic",),
     collection_attempts=20, policy_tasks=(), tvk_tasks=(), sweep=None, height=48, width=64, attempts_per_job=5))
+# demos_inspire: the same with the Inspire hand on the four tasks beyond the collection five (the
+# collection profile measures the Inspire on those five)
+PROFILES.register("demos_inspire", PROFILES.get("demos").replace(name="demos_inspire",
+                                                                 collection_tasks=BEYOND_COLLECTION,
+                                                                 collection_hand="inspire"))
 
 # state: the state-mode self-check alone (issue 17's first milestone), as policy-check measures it
 # (docs/policy_check.md): bottle, cup and egg picking from 100 oracle attempts each with DART noise,
