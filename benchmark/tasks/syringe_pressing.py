@@ -198,10 +198,10 @@ class SyringePressing(Task):
         rot = top_grasp(yaw, SYRINGE_PITCH)
         heading = np.array([np.cos(yaw), np.sin(yaw), 0.0])
         grasp = front - FRONT_AHEAD * heading + [0, 0, AXIS_BELOW]
-        # the aperture pre-shaped alike for thumb and fingers, so that they arrive at the syringe's
-        # two ends together: preshaped ahead of the thumb, the fingers met the barrel first and
-        # shoved the 18 g syringe 9-12 mm along its rails before the thumb caught it (measured)
-        pre = np.array([0.2, 0.2, 0.2, 0.0, 0.0])
+        # pre-shaped ahead of the thumb, the fingers can meet the barrel first and shove the 18 g
+        # syringe 9-12 mm along its rails before the thumb catches it (kinesthetic XHand seed 11);
+        # the thumb pre-shaped alike (0.2) avoids that (19/20) but makes the oracle drop it in 2 of 20
+        pre = np.array([0.0, 0.2, 0.2, 0.0, 0.0])
         close = np.array([1.0, 1.0, 1.0, 0.0, 0.0])
         # end to end, the thumb opposes both fingers along one axis: its force is theirs summed, or
         # the grip pushes the syringe towards the thumb until the hand's compliance takes the rest
