@@ -32,22 +32,26 @@ SHORT: dict[str, str] = {
                     "contact stops) until the give-up time (seeds 13, 17). Each 100 deg wrist turn turns the cap "
                     "34-46 deg: the pads creep round it (MuJoCo's soft friction; with noslip_iterations 10: "
                     "58-76 deg) and the fingers wind up",
-    "peg_insertion": "0/20 (19 peg_dropped). Seeds 0, 1: align passes on the seen error (< 0.8 mm) 2 mm off the "
-                     "hole (1.5 mm clearance); the scrape in the hole reads as an unexpected load (39-66 stops), the "
-                     "peg goes in tilted 10-17 deg and slips from the pinch, and the re-approach knocks a peg off the "
-                     "table. Marking insert as pressing lets seeds 0, 1 seat the first peg; then the opening thumb "
-                     "(43 mm below the tcp when open) strikes the next peg on the approach",
-    "charger_plugging": "13/20 (7 dropped after a not_done retry). Seed 2: align ends on the seen error with the "
-                        "blades 2.3 mm off across their 1.5 mm thickness (0.6 mm clearance, 1.2 mm lead-in); the "
-                        "seat's spiral stays inside its 4 mm tolerance and moves nothing, and a lateral push rolls "
-                        "the plug about the pinch axis instead of sliding its tips",
+    "peg_insertion": "0/20 (19 peg_dropped, 1 gave_up). Seeds 0, 1: align passes on the seen error (< 0.8 mm) 2 mm "
+                     "off the hole (1.5 mm clearance); the scrape in the hole reads as an unexpected load (39-66 "
+                     "stops), the peg goes in tilted 10-17 deg and slips from the pinch, and the re-approach knocks a "
+                     "peg off the table. Marking insert as pressing lets seeds 0, 1 seat the first peg; then the "
+                     "opening thumb (43 mm below the tcp when open) strikes the next peg on the approach. Seeds 1, 2, "
+                     "7, 11: a peg is off the table before the first grasp (approach0, descend0)",
+    "charger_plugging": "13/20 (7 dropped, 6 of them after a not_done retry). Seed 2: align ends on the seen error "
+                        "with the blades 2.3 mm off across their 1.5 mm thickness (0.6 mm clearance, 1.2 mm lead-in); "
+                        "the seat's spiral stays inside its 4 mm tolerance and moves nothing, and a lateral push rolls "
+                        "the plug about the pinch axis instead of sliding its tips. Lifting off to re-align and seat "
+                        "again (twice) before the retry: 13/20 as well (seed 8 gained, 17 lost; reverted)",
+    "syringe_pressing": "17/20 (2 knocked_off, 1 dropped). Seed 11: the fingers, pre-shaped ahead of the open thumb, "
+                        "meet the barrel first and shove the 18 g syringe 8.5 mm along its rails before the thumb "
+                        "catches it, and it falls out on the lift. The thumb pre-shaped like the fingers gives 19/20 "
+                        "but makes the oracle drop it in the press (seeds 4, 16)",
 }
 #: task -> the measured cost above the budget (profile demos, docs/results_demos.md)
 SLOW: dict[str, str] = {
-    "cap_twisting": "35 CPU-s per success (beside one other job): 15 of 20 succeed, a 93 s demo (median)",
+    "cap_twisting": "31.5 CPU-s per success: 15 of 20 succeed, a 93 s demo (median) of ~20 twist cycles",
     "peg_insertion": "no successful demo",
-    "charger_plugging": "10.4 CPU-s per success: 13 of 20 succeed, at 6.7 CPU-s per attempt",
-    "nut_tightening": "8.1 CPU-s per success beside one other job (which inflates it): a 33 s demo (median)",
 }
 
 
