@@ -50,8 +50,10 @@ SHORT: dict[str, str] = {
 }
 #: task -> the measured cost above the budget (profile demos, docs/results_demos.md)
 SLOW: dict[str, str] = {
-    "cap_twisting": "31.5 CPU-s per success: 15 of 20 succeed, a 93 s demo (median) of ~20 twist cycles",
+    "cap_twisting": "28.3 CPU-s per success: 15 of 20 succeed, a 93 s demo (median) of ~20 twist cycles",
     "peg_insertion": "no successful demo",
+    "charger_plugging": "10.0 CPU-s per success (8.4 in the run before, same outcomes): 13 of 20 succeed, at "
+                        "6.5 CPU-s per attempt",
 }
 
 
