@@ -91,15 +91,6 @@ class ScrewState:
     def engaged(self, data: mujoco.MjData) -> bool:
         return bool(data.eq_active[self.eq])
 
-    def limit_torque(self, data: mujoco.MjData) -> float:
-        """Magnitude of the hinge's limit torque (N m): how hard the part is turned against a stop."""
-        n = data.nefc
-        if n == 0:
-            return 0.0
-        rows = np.flatnonzero((data.efc_type[:n] == mujoco.mjtConstraint.mjCNSTR_LIMIT_JOINT)
-                              & (data.efc_id[:n] == self.hinge_id))
-        return float(np.abs(data.efc_force[rows]).sum()) if rows.size else 0.0
-
     def stop_torque(self, data: mujoco.MjData) -> float:
         """Torque (N m) that turns the part against a stop: while the hinge's limit is active, the
         hinge's share of the thread's and the stop's constraint forces (limit, dry friction, the
@@ -191,9 +182,9 @@ def twist_cycles(n: int, axis_of: Callable[[SceneState], np.ndarray], geo: Pinch
     fingers close on the part at its seen height: holding the hand's own height instead, the
     regrasps drifted cycle by cycle (cap, XHand: seed 0 down until the pads closed on the bottle's
     neck under the cap and the lift pulled the bottle out; seed 2 up off the cap after the open
-    fingers caught the neck turning back). Squeezing and turning, the hand holds
-    its height (``press=0``): the part held rises with the hand, and servoing the hand to the
-    part's seen height would chase it up, pulling the bottle from its holder.
+    fingers caught the neck turning back). Squeezing and turning, the hand holds its height
+    (``press=0``): the part held rises with the hand, and servoing the hand to the part's seen
+    height would chase it up, pulling the bottle from its holder.
 
     ``stop(scene)`` is the perceived end condition (e.g. the cap's thread is off): every phase of
     the cycles is skipped once it holds, so the hand leaves the cycles still holding the part.

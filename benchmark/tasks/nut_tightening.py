@@ -127,7 +127,8 @@ class NutTightening(Task):
         self.post_mocap = int(model.body_mocapid[model.body("nut_post").id])
         self.washer_mocap = int(model.body_mocapid[model.body("washer").id])
         self.clamp_sensor = ContactReader(model, "washer_clamp")
-        self.mu_len = self.params.nut_factor * 2 * self.params.bolt_radius - self.params.pitch / (2 * np.pi)
+        self.kd = self.params.nut_factor * 2 * self.params.bolt_radius      # K d of T = K d F (m)
+        self.mu_len = self.kd - self.params.pitch / (2 * np.pi)
 
     def reset(self, model, data, rng):
         p = self.params
@@ -157,8 +158,9 @@ class NutTightening(Task):
         p = self.params
         if self.seated:
             return
-        if (self.face_height(data) <= p.seat_tol and self.clamp(data) >= p.seat_force
-                and self.screw.stop_torque(data) >= p.seat_torque):
+        at_seat = self.face_height(data) <= p.seat_tol
+        torque = self.screw.stop_torque(data) if at_seat else 0.0      # read once: clamp and torque
+        if at_seat and torque >= p.seat_torque and self.contact_clamp(data) + self._preload(torque) >= p.seat_force:
             if self.seat_since < 0:
                 self.seat_since = data.time
             self.seated = data.time - self.seat_since >= p.seat_hold_s - 1e-9
@@ -172,17 +174,16 @@ class NutTightening(Task):
 
     def clamp(self, data) -> float:
         """Clamp of the nut on its seat (N): the washer's contact force plus the preload
-        ``T / (K d)`` of the torque ``T`` turning the nut against the seat (module docstring)."""
-        return self.contact_clamp(data) + self.preload(data)
+        ``(T - T_run) / (K d)`` of the torque ``T`` turning the nut against the seat (module docstring)."""
+        return self.contact_clamp(data) + self._preload(self.screw.stop_torque(data))
 
     def contact_clamp(self, data) -> float:
         """Contact force between washer and nut (N): what presses the face onto the ring."""
         return float(np.linalg.norm(self.clamp_sensor.net_force(data)))
 
-    def preload(self, data) -> float:
-        """Bolt tension of the torque against the seat (N), ``(T - T_run) / (K d)``."""
-        p = self.params
-        return max(0.0, self.screw.stop_torque(data) - p.run_torque) / (p.nut_factor * 2 * p.bolt_radius)
+    def _preload(self, torque: float) -> float:
+        """Bolt tension of the torque ``T`` (N m) against the seat (N), ``(T - T_run) / (K d)``."""
+        return max(0.0, torque - self.params.run_torque) / self.kd
 
     def status(self, model, data, t):
         if self.dropped:
