@@ -84,6 +84,13 @@ class SequenceDataset(torch.utils.data.Dataset):
         return out
 
 
+def object_relative(object_state, ee_pose, dims: Sequence[int]):
+    """(..., 3 * len(dims)): each object's position (``object_state[..., i:i+3]`` for i in ``dims``)
+    minus the tcp's (``ee_pose[..., :3]``), in metres, world frame; numpy or torch alike."""
+    parts = [object_state[..., i : i + 3] - ee_pose[..., :3] for i in dims]
+    return torch.cat(parts, -1) if isinstance(object_state, torch.Tensor) else np.concatenate(parts, -1)
+
+
 def proprio_dim(arrays: Mapping[str, np.ndarray], keys: Sequence[str] = ("ee_pose", "hand_qpos")) -> int:
     return int(sum(int(np.prod(arrays[k].shape[1:])) for k in keys))
 

@@ -28,7 +28,7 @@ import torch
 from tqdm import tqdm
 
 from .checkpoint import read_checkpoint, save_checkpoint
-from .data import SequenceDataset, dataset_fingerprint, proprio_dim, select_variant_images
+from .data import SequenceDataset, dataset_fingerprint, object_relative, proprio_dim, select_variant_images
 from .diffusion.configuration import DiffusionConfig
 from .diffusion.modeling import DiffusionPolicy
 from .ema import EMA
@@ -75,6 +75,20 @@ def relative_chunks(dataset: SequenceDataset) -> np.ndarray:
     return act.reshape(n * ta, -1)
 
 
+def task_object_dims(task: str | None, hand: str | None = None) -> tuple[int, ...]:
+    """Where each object's position starts in ``task``'s object_state (:meth:`benchmark.tasks.Task.state_layout`,
+    read from a reset scene): what ``DiffusionConfig.object_relative`` subtracts the tcp from."""
+    if not task:
+        raise ValueError("object_relative needs the task's name in the trainer's metadata, or config.object_pos_dims")
+    import benchmark
+
+    env = benchmark.make(task, hand=hand or "xhand", seed=0, render=False)
+    try:
+        return env.task.state_layout(env.world.model, env.world.data)
+    finally:
+        env.close()
+
+
 def _hooks(h: Hook | Sequence[Hook] | None) -> list[Hook]:
     return [] if h is None else [h] if callable(h) else list(h)
 
@@ -119,7 +133,10 @@ class Trainer:
         cfg = cfg.replace(max_steps=max_steps if max_steps is not None else cfg.max_steps,
                           num_epochs=num_epochs if num_epochs is not None else cfg.num_epochs)  # fmt: skip
         arrays = select_variant_images(arrays, self.variant.inpainting, cfg.cameras)
-        self.config = cfg.with_data_dims(int(arrays["action"].shape[-1]), proprio_dim(arrays, cfg.proprio_keys))
+        if cfg.object_relative and not cfg.object_pos_dims:
+            cfg = cfg.replace(object_pos_dims=task_object_dims(self.metadata.get("task"), self.metadata.get("hand")))
+        extra = 3 * len(cfg.object_pos_dims) if cfg.object_relative else 0
+        self.config = cfg.with_data_dims(int(arrays["action"].shape[-1]), proprio_dim(arrays, cfg.proprio_keys) + extra)
         cfg = self.config
         arrays, episode_ends, val = split_episodes(arrays, episode_ends, val_episodes)
         self.dataset = SequenceDataset(arrays, episode_ends, cfg.obs_keys, cfg.obs_horizon, cfg.action_horizon)
@@ -141,10 +158,14 @@ class Trainer:
         if cfg.force_range_percentile is not None:   # the action layout ends with the fingertip forces
             robust = {"action": (range(cfg.action_dim - cfg.n_fingers, cfg.action_dim), cfg.force_range_percentile)}
         stats = {k: self.dataset.arrays[k] for k in (*cfg.obs_keys, "action")}
+        if cfg.object_relative:
+            stats["object_rel"] = object_relative(np.asarray(stats["object_state"]), np.asarray(stats["ee_pose"]),
+                                                  cfg.object_pos_dims)
         if cfg.relative_actions:   # the statistics of what the network predicts: chunks relative to now
             stats["action"] = relative_chunks(self.dataset)
         normalizer = Normalizer.from_arrays(stats,
-                                            min_range={k: cfg.proprio_min_range for k in cfg.proprio_keys},
+                                            min_range={k: cfg.proprio_min_range
+                                                       for k in (*cfg.proprio_keys, "object_rel")},
                                             robust_range=robust)
         self.policy = DiffusionPolicy(cfg, normalizer).to(self.device)
         self.optimizer = torch.optim.AdamW(

@@ -237,6 +237,14 @@ class Task:
         """The ``object_state`` observation: the true scene as :meth:`SceneState.vector` flattens it."""
         return self.perceive(model, data).vector(self.axisymmetric)
 
+    def state_layout(self, model: mujoco.MjModel, data: mujoco.MjData) -> tuple[int, ...]:
+        """Where each object's position (3) starts in :meth:`state_vector`, in the task's order."""
+        starts, i = [], 0
+        for name in self.perceive(model, data).objects:
+            starts.append(i)
+            i += 6 if name in self.axisymmetric else 9
+        return tuple(starts)
+
     # helpers
     @staticmethod
     def body_pose(model: mujoco.MjModel, data: mujoco.MjData, name: str) -> Pose:

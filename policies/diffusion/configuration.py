@@ -92,6 +92,13 @@ class DiffusionConfig:
     # current ee_pose (the last observed frame), as UMI does, instead of absolute: the copy of its
     # own pose is then no shortcut, and one motion means one action wherever the object stands
     relative_actions: bool = False
+    # state mode: also condition on each object's position relative to the tcp (object_state's
+    # positions minus ee_pose's, world frame; ManiSkill's ``tcp_to_obj_pos``), so the offset a grasp
+    # closes is one input, not the difference of two the network must learn to subtract.
+    # ``object_pos_dims``: where each object's position starts in object_state (the trainer reads
+    # it from the task, :meth:`benchmark.tasks.Task.state_layout`)
+    object_relative: bool = False
+    object_pos_dims: tuple[int, ...] = ()
     action_dim: int | None = None
     proprio_dim: int | None = None
     # smallest range (key units: m, rad) min-max normalisation gives a proprioceptive dimension, so
@@ -140,6 +147,8 @@ class DiffusionConfig:
             raise ValueError(f"force_range_percentile must be in (50, 100] or None, got {self.force_range_percentile}")
         if self.relative_actions and "ee_pose" not in self.proprio_keys:
             raise ValueError("relative_actions needs ee_pose among proprio_keys (the pose they are relative to)")
+        if self.object_relative and not {"object_state", "ee_pose"} <= set(self.proprio_keys):
+            raise ValueError("object_relative needs object_state and ee_pose among proprio_keys (obs_mode 'state')")
         if self.proprio_noise < 0:
             raise ValueError(f"proprio_noise must be >= 0, got {self.proprio_noise}")
         if self.lr_scheduler not in ("cosine", "constant"):

@@ -18,6 +18,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from ..base import Policy
+from ..data import object_relative
 from ..normalizer import Normalizer
 from .configuration import ROBOT_STATE_KEYS, DiffusionConfig
 from .encoders import ResNetImageEncoder, TactileEncoder
@@ -84,6 +85,10 @@ class DiffusionPolicy(nn.Module, Policy):
             if self.training and cfg.proprio_noise > 0 and key in ROBOT_STATE_KEYS:
                 x = x + cfg.proprio_noise * torch.randn(x.shape, generator=generator).to(self.device)
             feats.append(x.reshape(b, to, -1))
+        if cfg.object_relative:
+            rel = object_relative(obs["object_state"].to(self.device), obs["ee_pose"].to(self.device),
+                                  cfg.object_pos_dims)
+            feats.append(self.normalizer.normalize("object_rel", rel).reshape(b, to, -1))
         return torch.cat(feats, dim=-1).reshape(b, -1)
 
     def crop(self, img: torch.Tensor) -> torch.Tensor:

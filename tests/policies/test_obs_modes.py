@@ -97,3 +97,28 @@ def test_relative_actions_are_chunks_minus_the_current_pose_and_come_back_absolu
     assert float(y[0, 0]) == pytest.approx(-1, abs=1e-4)
     with pytest.raises(ValueError, match="ee_pose"):
         make_config("tiny", relative_actions=True, proprio_keys=("hand_qpos",))
+
+
+def test_object_relative_conditions_on_each_object_minus_the_tcp(make_buffer, tmp_path):
+    from policies.data import object_relative
+    from policies.trainer import Trainer
+
+    arrays, ends = _state_buffer(make_buffer)
+    dims = (0, 9)     # two objects whose positions start at 0 and 9 of object_state
+    rel = object_relative(arrays["object_state"], arrays["ee_pose"], dims)
+    np.testing.assert_allclose(rel[7, 3:], arrays["object_state"][7, 9:12] - arrays["ee_pose"][7, :3], atol=1e-6)
+    t = object_relative(torch.from_numpy(arrays["object_state"]), torch.from_numpy(arrays["ee_pose"]), dims)
+    np.testing.assert_allclose(t.numpy(), rel, atol=1e-6)
+    trainer = Trainer(make_config("tiny", obs_mode="state", object_relative=True, object_pos_dims=dims), arrays, ends,
+                      tmp_path, max_steps=1, progress=False)
+    policy, base = trainer.policy, _policy(arrays, obs_mode="state")
+    assert policy.config.proprio_dim == base.config.proprio_dim + 6
+    hist = [{k: arrays[k][i] for k in policy.config.obs_keys} for i in (2, 3)]
+    cond = policy.encode_obs(policy.stack_history(hist))
+    assert cond.shape[-1] == base.encode_obs(base.stack_history(hist)).shape[-1] + 2 * 6
+    # normalised over the demos' range of each offset, like any proprioceptive key
+    lo, hi = rel[:, 0].min(), rel[:, 0].max()
+    y = policy.normalizer.normalize("object_rel", torch.tensor([[lo] * 6, [hi] * 6]))
+    np.testing.assert_allclose(y[:, 0].numpy(), [-1, 1], atol=1e-4)
+    with pytest.raises(ValueError, match="object_state and ee_pose"):
+        make_config("tiny", obs_mode="rgb", object_relative=True)

@@ -67,8 +67,11 @@ def test_object_state_is_the_scene_as_a_vector(task):
     assert v.shape == env.observation_space["object_state"].shape == (n,)
     assert env.observation_space.contains(obs)
     i = 0
-    for name, pose in scene.objects.items():
+    layout = env.task.state_layout(env.world.model, env.world.data)   # where each position starts
+    assert len(layout) == len(scene.objects)
+    for j, (name, pose) in enumerate(scene.objects.items()):
         k = 1 if name in sym else 2   # rotation columns: the symmetry axis only, or the first two
+        assert layout[j] == i
         pos, cols = v[i: i + 3], v[i + 3: i + 3 + 3 * k].reshape(k, 3)
         np.testing.assert_allclose(pos, pose.pos, atol=1e-6)
         np.testing.assert_allclose(cols @ cols.T, np.eye(k), atol=1e-5)   # orthonormal columns
