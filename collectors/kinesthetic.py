@@ -166,15 +166,10 @@ class KinestheticCoupling:
         and the weight of the hand's fingers (arm and palm are gravity compensated) and ``D`` the
         joints' viscous friction at the planned velocity. Never the held load: that is felt and
         corrected."""
-        mujoco.mj_jac(m, d, self.jacp, self.jacr, com, self.palm)
+        lam = self._inertia(m, d, com)
         J = self._J
-        J[:3], J[3:] = self.jacp, self.jacr
         mujoco.mj_jacDot(m, d, self.jacp, self.jacr, com, self.palm)
         Jdot_qd = np.concatenate([self.jacp @ d.qvel, self.jacr @ d.qvel])
-        mujoco.mj_solveM(m, d, self._X, J)                 # X = J M^-1 (M symmetric)
-        # regularised like damped least squares: an operator never supplies the huge wrenches an
-        # ill-conditioned (near-singular) direction of the arm would need
-        lam = np.linalg.inv(J @ self._X.T + LAMBDA_REG * np.eye(6))
         tau = np.zeros(m.nv)
         tau[self.arm_dof] = (d.qfrc_bias - d.qfrc_gravcomp)[self.arm_dof]
         if np.any(vel) or np.any(angvel):
@@ -183,6 +178,23 @@ class KinestheticCoupling:
             tau[self.arm_dof] += m.dof_damping[self.arm_dof] * qd
         a = np.concatenate([acc, angacc])
         return lam @ (a - Jdot_qd + self._X @ tau)
+
+    def _inertia(self, m, d, com) -> np.ndarray:
+        """Operational-space inertia (6, 6) at the palm's centre of mass ``com``; leaves the Jacobian
+        in ``self._J`` and ``J M^-1`` in ``self._X``. Regularised like damped least squares: an
+        operator never supplies the huge wrenches an ill-conditioned (near-singular) direction of
+        the arm would need."""
+        mujoco.mj_jac(m, d, self.jacp, self.jacr, com, self.palm)
+        J = self._J
+        J[:3], J[3:] = self.jacp, self.jacr
+        mujoco.mj_solveM(m, d, self._X, J)                 # X = J M^-1 (M symmetric)
+        return np.linalg.inv(J @ self._X.T + LAMBDA_REG * np.eye(6))
+
+    def load_inertia(self, motion6) -> np.ndarray:
+        """The wrench (6,) her hand applies to accelerate the arm by ``motion6`` ([m; rad] per s^2)
+        now: what :class:`MotorSystem` plans her reaches within (``arm_internal_model`` of it)."""
+        m, d = self.world.model, self.world.data
+        return self.p.arm_internal_model * (self._inertia(m, d, d.xipos[self.palm]) @ np.asarray(motion6, float))
 
     def hand_contact_force(self, m, d) -> float:
         """Total normal contact force on the robot hand from anything else (N): what the teacher
@@ -230,6 +242,7 @@ class KinestheticCollector(Collector):
         p0, r0 = w.arm.ee_pose(d)
         human = HumanOperator(op, rng, env.task, w.hand, senses, grip, p0, r0, t0=w.time, coupled=True)
         coupling = KinestheticCoupling(w, op, human, senses)
+        human.motor.load_inertia = coupling.load_inertia     # she moves the robot arm, within her strength
         rec = Recorder(env, bodies)
         rec.start()
         rec.frame(-1)

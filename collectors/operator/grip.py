@@ -58,7 +58,12 @@ class ClosedLoopGrip:
     earlier, since contact), starting from ``grip_stiffness_prior_n``; the rate never exceeds the
     free closing speed. The four fingers pressing together share one drive (their mean rate;
     settled on their mean force): independent loops on fingers coupled through the object would
-    push it back and forth between them."""
+    push it back and forth between them. The thumb and the fingers opposite it squeeze one object:
+    held between them it is free to move, so both sides feel the same squeeze, and a flexion of
+    either side raises it for both. Each side then makes half of the correction: two loops that
+    each made all of it would double the loop gain, and with the reflex latency the grip rings
+    (peg, seed 1: the thumb's force swung 1.8-7.8 N at ~3 Hz around its 4 N target, and the peg
+    was lifted on a trough)."""
 
     def __init__(self, params: OperatorParams, friction: float = 1.0, c_max: float = 2.5, lag_s: float | None = None):
         """``lag_s``: seconds from a finger flexion to feeling its force, the flexion the felt force
@@ -181,6 +186,9 @@ class ClosedLoopGrip:
         group = force_mode & (np.arange(5) > 0)
         if group.sum() > 1:
             rates[group] = rates[group].mean()
+        if force_mode[0] and group.any():   # thumb against fingers: one squeeze, half the correction each
+            rates[0] *= 0.5
+            rates[group] *= 0.5
         for i in range(5):
             c = self.c[i]
             if force_mode[i]:

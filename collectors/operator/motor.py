@@ -78,6 +78,8 @@ class ReachProfile:
             self._d2 = np.polynomial.polynomial.polyder(self.c2)
         grid = np.linspace(0.0, 1.0, 2001)
         self.peak_velocity = float(np.max(self.velocity(grid)))
+        #: peak |s''(tau)|: a move of amplitude A in T s peaks at this * A / T^2
+        self.peak_acceleration = float(np.max(np.abs(np.gradient(self.velocity(grid), grid))))
 
     def __call__(self, tau):
         if np.isscalar(tau):
@@ -162,12 +164,33 @@ class Submovement:
 
 
 class MotorSystem:
-    """Plans submovements with the operator's motor parameters and noise."""
+    """Plans submovements with the operator's motor parameters and noise.
+
+    ``load_inertia``, when set (kinesthetic: the robot arm she moves), maps a 6-D motion
+    ``[dp; dtheta]`` to the wrench at her hand that accelerates the load by it per s^2 (the arm's
+    operational-space inertia). A move is then no faster than her strength gives the planned peak
+    acceleration (``max_hand_force_n``, ``max_hand_torque_nm``): movement time grows with the
+    inertia moved (a heavier manipulandum is moved more slowly for the same accuracy), within
+    ``reach_effort`` of her strength; without it a fast reach would ask for more than she can
+    exert, her wrench would saturate, and the robot hand would lag and then overshoot her hand by
+    centimetres (peg seed 6: 30 mm below it, onto the next peg)."""
 
     def __init__(self, params: OperatorParams, rng: np.random.Generator):
         self.p = params
         self.rng = rng
         self.profile = ReachProfile(params.slow_phase_start, params.slow_phase_distance)
+        self.load_inertia = None
+
+    def strength_time(self, dp, dtheta) -> float:
+        """Shortest duration (s) whose peak acceleration ``reach_effort`` of her strength gives the
+        load (0 without one)."""
+        if self.load_inertia is None:
+            return 0.0
+        w = self.load_inertia(np.concatenate([dp, dtheta]))
+        p = self.p
+        need = max(float(np.linalg.norm(w[:3])) / p.max_hand_force_n,
+                   float(np.linalg.norm(w[3:])) / p.max_hand_torque_nm) / p.reach_effort
+        return float(np.sqrt(self.profile.peak_acceleration * need))
 
     def movement_time(self, amplitude: float, width: float, angle: float = 0.0, rot_width: float = 1.0) -> float:
         p = self.p
@@ -188,7 +211,7 @@ class MotorSystem:
         A = float(np.linalg.norm(p_goal - p_now))
         w = mat_to_rotvec(R_goal @ R_now.T)
         theta = float(np.linalg.norm(w))
-        T = self.movement_time(A, width, theta, rot_width)
+        T = max(self.movement_time(A, width, theta, rot_width), self.strength_time(p_goal - p_now, w))
         if mean_speed is not None and mean_speed > 0:
             T = max(T, A / mean_speed)
         sd = p.endpoint_sd_per_width * effective_width(A, T, p.fitts_a_ms, p.fitts_b_ms_per_bit)

@@ -213,6 +213,11 @@ class OperatorParams:
                                             "robot hand (a sustained one-arm push or pull)")
     max_hand_torque_nm: float = _p(4.0, "N m", "[EST] 2-6 N m: the largest torque the operator's hand and wrist exert "
                                                "on it")
+    reach_effort: float = _p(0.5, "1", "[EST] 0.3-0.7: the share of max_hand_force_n / max_hand_torque_nm a "
+                                       "planned kinesthetic reach's peak acceleration of the arm may take; the rest "
+                                       "is her reserve for the feedback that keeps the robot hand on her hand and "
+                                       "for the arm's velocity-dependent forces (at 1.0 the peak saturates her "
+                                       "wrench and the robot hand overshoots hers by 2-3 cm)")
     strap_stiffness_nm_per_rad: float = _p(2.0, "N m/rad", "[EST] 1-3 N m/rad: an active human finger's joint "
                                                            "stiffness (fingertip stiffness 0.2-0.8 N/mm, as "
                                                            "human_finger_stiffness_n_per_mm, times a 6-8 cm lever "

@@ -81,6 +81,30 @@ def test_endpoint_noise_is_signal_dependent_and_consistent_with_fitts():
     assert sub.duration >= m.profile.peak_velocity * 0.5 / p.peak_hand_speed - 1e-9
 
 
+def test_a_moved_inertia_lengthens_a_reach_to_what_her_strength_accelerates():
+    """With a load of inertia M (kinesthetic: the robot arm), a reach lasts at least
+    sqrt(peak s'' * |M d| / (effort * F_max)): its planned peak acceleration then needs no more than
+    ``reach_effort`` of her strongest push; without the load (or a light one) Fitts' law sets the time."""
+    p = OperatorParams()
+    eye = np.eye(3)
+    free = MotorSystem(p, np.random.default_rng(0))
+    heavy = MotorSystem(p, np.random.default_rng(0))
+    mass = 8.0    # kg, along every direction; no rotational inertia
+    heavy.load_inertia = lambda d6: np.concatenate([mass * np.asarray(d6[:3]), np.zeros(3)])
+    fitts = free.plan(0, np.zeros(3), eye, [0.2, 0, 0], eye, 0.02, 0.1).duration
+    T = heavy.plan(0, np.zeros(3), eye, [0.2, 0, 0], eye, 0.02, 0.1).duration
+    strength = p.reach_effort * p.max_hand_force_n
+    assert T == pytest.approx(np.sqrt(heavy.profile.peak_acceleration * mass * 0.2 / strength))
+    assert T > fitts
+    sub = heavy.plan(0, np.zeros(3), eye, [0.2, 0, 0], eye, 0.02, 0.1)
+    tt = np.linspace(0, T, 2001)
+    acc = np.gradient([sub.velocity(t)[0] for t in tt], tt)
+    assert mass * np.abs(acc).max() == pytest.approx(p.reach_effort * p.max_hand_force_n, rel=0.02)   # at the peak
+    light = MotorSystem(p, np.random.default_rng(0))
+    light.load_inertia = lambda d6: np.concatenate([0.1 * np.asarray(d6[:3]), np.zeros(3)])
+    assert light.plan(0, np.zeros(3), eye, [0.2, 0, 0], eye, 0.02, 0.1).duration == pytest.approx(fitts)
+
+
 def test_delay_buffer_returns_the_state_from_delay_ago():
     buf = DelayBuffer(0.12)
     for k in range(100):
@@ -142,6 +166,27 @@ def test_closed_loop_grip_reaches_the_felt_target_and_the_reflex_delay_costs_ove
     assert f0[:2] == pytest.approx(target[:2], rel=p.force_jnd)
     assert np.all(peak[:2] > peak0[:2])          # felt late: the finger runs on into the object
     assert np.all(peak[:2] < 3.0 * target[:2])
+
+
+def test_thumb_and_finger_squeezing_one_free_object_share_the_correction_and_do_not_ring():
+    """An object held between the thumb and a finger is free to move: both feel one squeeze, and
+    either's flexion raises it. Each side corrects half of the error; with each correcting all of it
+    the loop gain doubles and, felt a reflex latency late, a stiff squeeze (120 N per unit closure
+    here) rings between 0 and 6 N around its 3 N target."""
+    p = OperatorParams()
+    grip = ClosedLoopGrip(p, friction=1.0)
+    delay = DelayBuffer(1e-3 * p.reflex_latency_ms)
+    target, force = np.array([1, 1, 0, 0, 0.0]), np.array([3.0, 3.0, 0, 0, 0])
+    c, squeeze = np.zeros(5), []
+    for k in range(400):
+        t = 0.01 * k
+        sq = 120.0 * max(c[0] + c[1] - 1.0, 0.0)
+        delay.push(t, np.array([sq, sq, 0, 0, 0]))
+        c = grip.step(t, 0.01, target, force, delay.get(t), np.zeros(5))
+        squeeze.append(sq)
+    last = np.array(squeeze[-100:])                        # the last second
+    assert np.all(np.abs(last - 3.0) < p.force_jnd * 3.0)
+    assert np.all(grip.settled()[:2])
 
 
 def test_open_loop_grip_squeezes_more_the_later_contact_is_seen():
@@ -258,10 +303,10 @@ def test_closed_loop_grip_stops_flexing_a_finger_that_slides_instead_of_pressing
     assert np.all(c[:2] > 1.0)                                      # flexed on past the plan first
     assert np.all(c[:2] < 1.0 + 3 * p.flex_stall_window + 0.05)     # ... then stopped
     free = ClosedLoopGrip(dataclasses.replace(p, flex_stall_gain_n=0.0), friction=1.0)   # no stall test
-    c_free = _pinch(free, Sliding(), slide, 500)
+    c_free = _pinch(free, Sliding(), slide, 1000)   # (thumb and finger share the correction: half speed)
     assert np.all(c_free[:2] > c[:2] + 0.5)
     soft = ClosedLoopGrip(p, friction=1.0)                          # same forces, no slide: flexes on
-    c_soft = _pinch(soft, Sliding(), lambda c, n: np.zeros(5), 500)
+    c_soft = _pinch(soft, Sliding(), lambda c, n: np.zeros(5), 1000)
     assert not np.any(soft.stalled) and np.all(c_soft[:2] > c[:2] + 0.5)
     stiff = ClosedLoopGrip(p, friction=1.0)
     _pinch(stiff, _Spring(), slide, 300)                            # force grows with flexion: never stalls

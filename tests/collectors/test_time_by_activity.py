@@ -62,17 +62,18 @@ def test_classify_puts_the_arm_first_then_stops_fingers_holding():
 
 @pytest.mark.skipif("kinesthetic" not in COLLECTORS, reason="kinesthetic collector unavailable")
 def test_kinesthetic_load_stops_show_as_time_stopped():
-    # syringe_pressing seed 3: lifted out of its rack, the syringe drags on the rails, a load beyond
-    # the one the operator predicts; while it is held (lift) contact is expected, so only that
-    # unexpected load can stop her there. (The bottle's own weight no longer does: it is predicted;
-    # and since the loading phase starts from the load felt at its start, neither does the rack's
-    # reaction at the start of the lift: seed 0's drag of earlier commits is now expected.)
-    m = _attempt("kinesthetic", "syringe_pressing", 3, 8.0)
+    # peg_insertion seed 1: the peg scrapes the hole's rim as it goes in, a load beyond the one the
+    # operator predicts; contact is expected while inserting, so only that unexpected load can stop
+    # her there. (The syringe's drag on its rails, this test's case before reaches were planned
+    # within her strength, no longer does: lifted more slowly, seeds 0-9 lift without a stop.)
+    m = _attempt("kinesthetic", "peg_insertion", 1, 14.0)
     info = m["collector_info"]
-    lift = [p for p in info["phase_time"] if p["name"] == "lift"]
-    assert info["load_stops"] > 0 and info["stops_by_phase"]["lift"][0] > 0 and lift
-    assert lift[0]["time_by_activity"]["stopped"] > 0
-    assert info["time_by_activity"]["stopped"] >= lift[0]["time_by_activity"]["stopped"]
+    insert = [p for p in info["phase_time"] if p["name"] == "insert0"]
+    assert info["load_stops"] > 0 and insert
+    load, contact = info["stops_by_phase"]["insert0"]
+    assert load > 0 and contact == 0
+    assert insert[0]["time_by_activity"]["stopped"] > 0
+    assert info["time_by_activity"]["stopped"] >= insert[0]["time_by_activity"]["stopped"]
 
 
 @pytest.mark.skipif("teleop" not in COLLECTORS, reason="teleop collector unavailable")
