@@ -158,7 +158,7 @@ class Trainer:
         if cfg.force_range_percentile is not None:   # the action layout ends with the fingertip forces
             robust = {"action": (range(cfg.action_dim - cfg.n_fingers, cfg.action_dim), cfg.force_range_percentile)}
         stats = {k: self.dataset.arrays[k] for k in (*cfg.obs_keys, "action")}
-        if cfg.object_relative:
+        if cfg.object_relative and cfg.object_pos_dims:
             stats["object_rel"] = object_relative(np.asarray(stats["object_state"]), np.asarray(stats["ee_pose"]),
                                                   cfg.object_pos_dims)
         if cfg.relative_actions:   # the statistics of what the network predicts: chunks relative to now

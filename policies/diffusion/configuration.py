@@ -23,11 +23,12 @@ from .schedulers import PREDICTION_TYPES
 IMAGE_ENCODERS = ("resnet18", "resnet_small")
 #: observation modes (ManiSkill / robomimic): what the policy is conditioned on, as config overrides.
 #: ``rgb``: the cameras, tactile and proprioception (what a real robot has); ``state``: the true
-#: scene (``object_state``: every object's pose and the task's values) instead of the cameras - the
-#: harness's self-check, since a recipe that cannot learn from perfect state will not from pixels
+#: scene (``object_state``: every object's pose and the task's values, and each object's offset from
+#: the tcp, ``object_relative``) instead of the cameras - the harness's self-check, since a recipe
+#: that cannot learn from perfect state will not from pixels
 OBS_MODES: dict[str, dict[str, Any]] = {
     "rgb": dict(cameras=("front", "wrist"), proprio_keys=("ee_pose", "hand_qpos")),
-    "state": dict(cameras=(), proprio_keys=("object_state", "ee_pose", "hand_qpos")),
+    "state": dict(cameras=(), proprio_keys=("object_state", "ee_pose", "hand_qpos"), object_relative=True),
 }
 #: the robot's own state among the proprioceptive keys (what ``proprio_noise`` perturbs)
 ROBOT_STATE_KEYS = ("ee_pose", "hand_qpos")
