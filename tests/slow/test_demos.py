@@ -27,33 +27,29 @@ CPU_S_PER_SUCCESS = 15 * 60 / 100
 
 #: task -> the measured count below 18/20 and its traced mechanism (docs/results_demos.md)
 SHORT: dict[str, str] = {
-    "cap_twisting": "15/20 (3 bottle_dropped, 2 gave_up). A bottle jammed tilted in its holder is pulled out "
-                    "(seeds 5, 11, 14), or the open fingers catch the cap and the neck turning back (back-phase "
-                    "contact stops) until the give-up time (seeds 13, 17). Each 100 deg wrist turn turns the cap "
-                    "34-46 deg: the pads creep round it (MuJoCo's soft friction; with noslip_iterations 10: "
-                    "58-76 deg) and the fingers wind up",
-    "peg_insertion": "0/20 (19 peg_dropped, 1 gave_up). Seeds 0, 1: align passes on the seen error (< 0.8 mm) 2 mm "
-                     "off the hole (1.5 mm clearance); the scrape in the hole reads as an unexpected load (39-66 "
-                     "stops), the peg goes in tilted 10-17 deg and slips from the pinch, and the re-approach knocks a "
-                     "peg off the table. Marking insert as pressing lets seeds 0, 1 seat the first peg; then the "
-                     "opening thumb (43 mm below the tcp when open) strikes the next peg on the approach. Seeds 1, 2, "
-                     "7, 11: a peg is off the table before the first grasp (approach0, descend0)",
-    "charger_plugging": "13/20 (7 dropped, 6 of them after a not_done retry). Seed 2: align ends on the seen error "
-                        "with the blades 2.3 mm off across their 1.5 mm thickness (0.6 mm clearance, 1.2 mm lead-in); "
-                        "the seat's spiral stays inside its 4 mm tolerance and moves nothing, and a lateral push rolls "
-                        "the plug about the pinch axis instead of sliding its tips. Lifting off to re-align and seat "
-                        "again (twice) before the retry: 13/20 as well (seed 8 gained, 17 lost; reverted)",
-    "syringe_pressing": "17/20 (2 knocked_off, 1 dropped). Seed 11: the fingers, pre-shaped ahead of the open thumb, "
-                        "meet the barrel first and shove the 18 g syringe 8.5 mm along its rails before the thumb "
-                        "catches it, and it falls out on the lift. The thumb pre-shaped like the fingers gives 19/20 "
-                        "but makes the oracle drop it in the press (seeds 4, 16)",
+    "cap_twisting": "17/20 (2 bottle_dropped, 1 gave_up). Traced at 2a924ca (15/20): a bottle jammed tilted in its "
+                    "holder is pulled out, or the open fingers catch the cap and the neck turning back (back-phase "
+                    "contact stops) until the give-up time. Each 100 deg wrist turn turns the cap 34-46 deg: the "
+                    "pads creep round it (MuJoCo's soft friction; with noslip_iterations 10: 58-76 deg)",
+    "peg_insertion": "6/20 (8 peg_dropped, 6 gave_up; 0/20 before reaches were planned within her strength). The "
+                     "rest jam in the insert: the peg, tilted 5-10 deg in the pinch by the lift, catches the rim "
+                     "and turns out of the fingers (seed 4: 36 deg); align passes on the seen error (< 0.8 mm) "
+                     "against 1.5 mm clearance",
+    "charger_plugging": "15/20 (5 dropped). Traced at 2a924ca (13/20, 6 of 7 after a not_done retry): align ends on "
+                        "the seen error with the blades 2.3 mm off across their 1.5 mm thickness (0.6 mm clearance); "
+                        "the seat's spiral stays inside its 4 mm tolerance, and a lateral push rolls the plug about "
+                        "the pinch axis instead of sliding its tips",
+    "syringe_pressing": "17/20 (1 dropped, 1 barrel_slipped, 1 knocked_off). Traced at 2a924ca (seed 11): the "
+                        "fingers, pre-shaped ahead of the open thumb, meet the barrel first and shove the 18 g "
+                        "syringe along its rails before the thumb catches it",
 }
-#: task -> the measured cost above the budget (profile demos, docs/results_demos.md)
+#: task -> the measured cost above the budget (profile demos, docs/results_demos.md; that run shared the
+#: two cores with other jobs for part of its 28 min, so its CPU figures are high: nut 13.2 there, 7.9 alone)
 SLOW: dict[str, str] = {
-    "cap_twisting": "28.3 CPU-s per success: 15 of 20 succeed, a 93 s demo (median) of ~20 twist cycles",
-    "peg_insertion": "no successful demo",
-    "charger_plugging": "10.0 CPU-s per success (8.4 in the run before, same outcomes): 13 of 20 succeed, at "
-                        "6.5 CPU-s per attempt",
+    "cap_twisting": "42.9 CPU-s per success (28.3 in a run alone): 17 of 20 succeed, a 91 s demo (median) of "
+                    "~20 twist cycles",
+    "peg_insertion": "137 CPU-s per success: 6 of 20 succeed, failed attempts run to the give-up time",
+    "charger_plugging": "12.8 CPU-s per success (10.0 and 8.4 in runs alone): 15 of 20 succeed",
 }
 
 

@@ -21,10 +21,10 @@ pytestmark = pytest.mark.slow
 PROFILE = get_profile("state")
 #: task -> the measurement that misses the bar (docs/policy_check.md); empty when every task meets it
 KNOWN_SHORT: dict[str, str] = {
-    "cup_picking": "measured 1/20 at 24 epochs (14 crushed; temporal ensembling: 1/20, 13 timeouts): the oracle's "
-                   "own grasp does not survive 1 mm of tcp noise in contact",
-    "egg_picking": "measured 1/20 with this recipe (12 cracked, 7 dropped); temporal ensembling 6/20 (11 dropped), "
-                   "10/20 at 24 epochs without contact noise",
+    "cup_picking": "measured 15/20 with this recipe (3 timeout, 2 crushed; 15.3 CPU-min beside other jobs); "
+                   "receding chunks 7/20, and without the object offsets 1/20 (14 crushed: grasps 5-25 mm off)",
+    "egg_picking": "measured 7/20 with this recipe on demos without contact noise (8 timeout, 5 dropped); the "
+                   "profile's 1 mm contact noise is not yet measured with it (receding, no offsets: 1/20)",
 }
 
 
