@@ -23,8 +23,8 @@ PROFILE = get_profile("state")
 KNOWN_SHORT: dict[str, str] = {
     "cup_picking": "measured 15/20 with this recipe (3 timeout, 2 crushed; 15.3 CPU-min beside other jobs); "
                    "receding chunks 7/20, and without the object offsets 1/20 (14 crushed: grasps 5-25 mm off)",
-    "egg_picking": "measured 7/20 with this recipe on demos without contact noise (8 timeout, 5 dropped); the "
-                   "profile's 1 mm contact noise is not yet measured with it (receding, no offsets: 1/20)",
+    "egg_picking": "measured 8/20 with this recipe (8 dropped, 2 cracked, 2 timeout; 12.9 CPU-min); 7/20 on demos "
+                   "without contact noise; receding chunks without the offsets 1/20 (12 cracked)",
 }
 
 
