@@ -135,8 +135,8 @@ class Trainer:
         arrays = select_variant_images(arrays, self.variant.inpainting, cfg.cameras)
         if cfg.object_relative and not cfg.object_pos_dims:
             cfg = cfg.replace(object_pos_dims=task_object_dims(self.metadata.get("task"), self.metadata.get("hand")))
-        extra = 3 * len(cfg.object_pos_dims) if cfg.object_relative else 0
-        self.config = cfg.with_data_dims(int(arrays["action"].shape[-1]), proprio_dim(arrays, cfg.proprio_keys) + extra)
+        self.config = cfg.with_data_dims(int(arrays["action"].shape[-1]),
+                                         proprio_dim(arrays, cfg.proprio_keys) + cfg.object_rel_dim)
         cfg = self.config
         arrays, episode_ends, val = split_episodes(arrays, episode_ends, val_episodes)
         self.dataset = SequenceDataset(arrays, episode_ends, cfg.obs_keys, cfg.obs_horizon, cfg.action_horizon)
@@ -158,7 +158,7 @@ class Trainer:
         if cfg.force_range_percentile is not None:   # the action layout ends with the fingertip forces
             robust = {"action": (range(cfg.action_dim - cfg.n_fingers, cfg.action_dim), cfg.force_range_percentile)}
         stats = {k: self.dataset.arrays[k] for k in (*cfg.obs_keys, "action")}
-        if cfg.object_relative and cfg.object_pos_dims:
+        if cfg.object_rel_dim:
             stats["object_rel"] = object_relative(np.asarray(stats["object_state"]), np.asarray(stats["ee_pose"]),
                                                   cfg.object_pos_dims)
         if cfg.relative_actions:   # the statistics of what the network predicts: chunks relative to now

@@ -82,6 +82,14 @@ class SceneState:
     objects: dict[str, Pose]
     values: dict[str, float] = field(default_factory=dict)
 
+    def position_starts(self, axisymmetric=()) -> tuple[int, ...]:
+        """Where each object's position (3) starts in :meth:`vector`, in the task's order."""
+        starts, i = [], 0
+        for name in self.objects:
+            starts.append(i)
+            i += 6 if name in axisymmetric else 9
+        return tuple(starts)
+
     def vector(self, axisymmetric=()) -> np.ndarray:
         """The scene as one flat float32 vector, the ``object_state`` observation: per object, in
         the task's order, its position (3, m) and the first two columns of its rotation matrix
@@ -239,11 +247,7 @@ class Task:
 
     def state_layout(self, model: mujoco.MjModel, data: mujoco.MjData) -> tuple[int, ...]:
         """Where each object's position (3) starts in :meth:`state_vector`, in the task's order."""
-        starts, i = [], 0
-        for name in self.perceive(model, data).objects:
-            starts.append(i)
-            i += 6 if name in self.axisymmetric else 9
-        return tuple(starts)
+        return self.perceive(model, data).position_starts(self.axisymmetric)
 
     # helpers
     @staticmethod

@@ -177,6 +177,11 @@ class DiffusionConfig:
         return tuple(-(-n // f) for n in self.crop_shape)
 
     @property
+    def object_rel_dim(self) -> int:
+        """Per-frame width of the object offsets (``object_relative``; 0 when off or no layout is known)."""
+        return 3 * len(self.object_pos_dims) if self.object_relative else 0
+
+    @property
     def image_keys(self) -> tuple[str, ...]:
         return tuple(f"{cam}_rgb" for cam in self.cameras)
 

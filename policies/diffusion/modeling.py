@@ -85,7 +85,7 @@ class DiffusionPolicy(nn.Module, Policy):
             if self.training and cfg.proprio_noise > 0 and key in ROBOT_STATE_KEYS:
                 x = x + cfg.proprio_noise * torch.randn(x.shape, generator=generator).to(self.device)
             feats.append(x.reshape(b, to, -1))
-        if cfg.object_relative and cfg.object_pos_dims:
+        if cfg.object_rel_dim:
             rel = object_relative(obs["object_state"].to(self.device), obs["ee_pose"].to(self.device),
                                   cfg.object_pos_dims)
             feats.append(self.normalizer.normalize("object_rel", rel).reshape(b, to, -1))

@@ -154,9 +154,9 @@ PROFILES.register("demos_inspire", PROFILES.get("demos").replace(name="demos_ins
 # per task the largest of 5/3/2/1/0 mm, before and after the hand's first contact, at which the
 # oracle still succeeds (collectors.base.OracleCollector: the bottle takes 5 mm in contact, the egg
 # 1 mm, the cup none); the recipe of policy-check's rows (the state mode's object offsets from the
-# tcp, temporally ensembled chunks: bottle 17/20, cup 15/20, egg 7/20 there, where receding chunks
-# without the offsets gave 19, 1 and 1); full, no_force_control and no_tactile on 20 held-out
-# seeds. No camera is read, so frames are 48x64 only for the clips.
+# tcp, temporally ensembled chunks: the best of the recipes docs/policy_check.md compares over the
+# three tasks); full, no_force_control and no_tactile on 20 held-out seeds. No camera is read, so
+# frames are 48x64 only for the clips.
 STATE_RECIPE = {"image_shape": (48, 64), "batch_size": 32, "lr": 5e-4, "warmup_steps": 200, "num_epochs": 24,
                 "execution": "ensemble", "tactile_channels": (16, 32)}
 PROFILES.register("state", Profile(
