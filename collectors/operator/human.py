@@ -224,6 +224,9 @@ class HumanOperator:
         self.held = False
         self.letting_go = False
         self.finished_at = None
+        # her hand stays where it is now while she looks again (not where it last stopped)
+        pos, rot = self.hand_pose(t)
+        self.h_pos, self.h_rot = np.array(pos, dtype=float), np.array(rot, dtype=float)
         self.sub = None
         self.next_look = t + 1e-3 * self.p.visual_reaction_ms
 

@@ -388,3 +388,27 @@ def test_closing_on_the_object_and_letting_go_of_it_expect_contact():
     assert not h.expects_contact
     h.index, h.letting_go = 2, True
     assert h.expects_contact
+
+
+def test_a_retry_leaves_her_hand_where_it_is():
+    """Starting over mid-move (a held object lost), the operator's hand stays where it is while she
+    looks again: not back where it last stopped (which would yank the robot hand across the
+    table, through the coupling or the retargeted arm)."""
+    from types import SimpleNamespace
+
+    from collectors.operator.human import HumanOperator, HumanState
+    from collectors.operator.motor import ReachProfile, Submovement
+
+    h = object.__new__(HumanOperator)
+    h.p = OperatorParams()
+    h.state = HumanState()
+    h.senses = SimpleNamespace(view=SimpleNamespace(new_look=lambda: None))
+    h.h_pos, h.h_rot = np.array([0.45, -0.05, 0.08]), np.eye(3)         # where she last stopped
+    h.sub = Submovement(1.0, 1.0, np.array([0.45, -0.05, 0.20]), np.array([0.63, -0.01, 0.20]), np.eye(3),
+                        np.eye(3), ReachProfile())
+    mid, _ = h.hand_pose(1.4)
+    h.retry(1.4, "slipped")
+    assert h.sub is None and h.state.retries == 1
+    for t in (1.45, 1.6, 2.5):
+        assert h.hand_pose(t)[0] == pytest.approx(mid)
+    assert np.linalg.norm(mid - [0.45, -0.05, 0.08]) > 0.1
