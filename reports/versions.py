@@ -21,9 +21,23 @@ def header_line(run_info: dict) -> str | None:
         parts.append(f"commit {commit[:10]}" + (" (uncommitted changes)" if run_info.get("git_dirty") else ""))
     else:
         parts.append("commit unknown (not run from a git checkout)")
+    at = job_commits(run_info)
+    if at and (len(at) > 1 or next(iter(at)) != commit):
+        # some jobs were reused from a checkout other than the one that gathered the results
+        parts.append("jobs at commit " + ", ".join(c[:10] + (f" ({n})" if n else "") for c, n in at.items()))
     v = run_info.get("versions")
     parts.append(describe_versions(v, _NAMES) if v else "package versions not recorded")
     return " · ".join(parts)
+
+
+def job_commits(run_info: dict) -> dict[str, int]:
+    """``{commit: finished jobs made at it}`` over the run's version groups, most jobs first (0 where
+    a run recorded the commits but not their counts)."""
+    at: dict[str, int] = {}
+    for g in run_info.get("job_versions") or []:
+        for c in g.get("git_commits") or []:
+            at[c] = at.get(c, 0) + (g.get("commit_jobs") or {}).get(c, 0)
+    return dict(sorted(at.items(), key=lambda kv: -kv[1]))
 
 
 def mix_warning(run_info: dict) -> str | None:

@@ -67,7 +67,7 @@ def test_jobs_that_recorded_no_versions_are_not_taken_for_the_same(tmp_path):
     del doc["provenance"]
     p.write_text(json.dumps(doc))
     assert job_version_sets(store, jobs) == [{"versions": None, "jobs": 1, "kinds": {"t_value": 1},
-                                              "git_commits": []}]
+                                              "git_commits": [], "commit_jobs": {}}]
     with pytest.raises(VersionChangeError, match="recorded no versions"):
         check_resume(store, jobs)
 
@@ -106,3 +106,24 @@ def test_bench_refuses_to_resume_a_run_made_with_other_versions(tmp_path):
     assert r.returncode == 2, r.stderr[-2000:]
     assert "mujoco 3.9.9" in r.stderr and "--allow-version-change" in r.stderr
     assert not (tmp_path / "run" / "results").exists(), "nothing was run or written"
+
+
+def test_the_report_header_names_the_commits_of_reused_jobs(tmp_path):
+    """Jobs reused from another checkout are named in the header with their counts; a run whose
+    jobs all ran at the commit that gathered it says nothing more."""
+    store, jobs = _finished(tmp_path, 3)
+    here = store.provenance(jobs[0])["git_commit"] or "f" * 40
+    for j in jobs:
+        p = store.out_dir(j) / "result.json"
+        doc = json.loads(p.read_text())
+        doc["provenance"]["git_commit"] = here
+        p.write_text(json.dumps(doc))
+    info = {"profile": "smoke", "git_commit": here, "git_dirty": False, "versions": versions(),
+            "job_versions": job_version_sets(store, jobs)}
+    assert "jobs at" not in header_line(info)
+    p = store.out_dir(jobs[2]) / "result.json"
+    doc = json.loads(p.read_text())
+    doc["provenance"]["git_commit"] = "0123456789abcdef"
+    p.write_text(json.dumps(doc))
+    info["job_versions"] = job_version_sets(store, jobs)
+    assert f"jobs at commit {here[:10]} (2), 0123456789 (1)" in header_line(info)

@@ -26,8 +26,9 @@ def _tracked(v: dict | None) -> dict:
 
 def job_version_sets(store: JobStore, jobs: Iterable[Job]) -> list[dict]:
     """Finished jobs grouped by the tracked versions they ran with, largest group first:
-    ``[{"versions": {...} | None, "jobs": n, "kinds": {kind: n}, "git_commits": [...]}]``; ``versions``
-    is None for jobs that recorded none (made before provenance was recorded)."""
+    ``[{"versions": {...} | None, "jobs": n, "kinds": {kind: n}, "git_commits": [...],
+    "commit_jobs": {commit: n}}]``; ``versions`` is None for jobs that recorded none (made before
+    provenance was recorded)."""
     groups: dict[str, dict] = {}
     for j in jobs:
         if not store.is_done(j):
@@ -35,12 +36,14 @@ def job_version_sets(store: JobStore, jobs: Iterable[Job]) -> list[dict]:
         prov = store.provenance(j)
         v = _tracked(prov["versions"]) if prov else None
         key = repr(sorted(v.items())) if v else "unrecorded"
-        g = groups.setdefault(key, {"versions": v, "jobs": 0, "kinds": {}, "git_commits": []})
+        g = groups.setdefault(key, {"versions": v, "jobs": 0, "kinds": {}, "git_commits": [], "commit_jobs": {}})
         g["jobs"] += 1
         g["kinds"][j.kind] = g["kinds"].get(j.kind, 0) + 1
         commit = (prov or {}).get("git_commit")
-        if commit and commit not in g["git_commits"]:
-            g["git_commits"].append(commit)
+        if commit:
+            if commit not in g["git_commits"]:
+                g["git_commits"].append(commit)
+            g["commit_jobs"][commit] = g["commit_jobs"].get(commit, 0) + 1
     return sorted(groups.values(), key=lambda g: -g["jobs"])
 
 
