@@ -9,7 +9,7 @@ perception, delays, motor noise, feedback channels) wraps around it.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -49,6 +49,7 @@ class SkillRunner:
         self.closure = np.zeros(5)
         self.index = 0
         self.phase_time = 0.0
+        self.clock = 0.0             # s since the skill started
         self.reached_time = None
         self.timeouts: list[str] = []
 
@@ -69,7 +70,7 @@ class SkillRunner:
 
     def target(self, ph: Phase, scene: SceneState) -> tuple[np.ndarray, np.ndarray]:
         if ph.update is not None:
-            return ph.update(scene)
+            return ph.update(replace(scene, t=self.clock))
         return np.asarray(ph.pos, dtype=float), np.asarray(ph.rot, dtype=float)
 
     def step(self, scene: SceneState, tcp_pos, tcp_rot, felt_force, speed_scale: float = 1.0) -> Command:
@@ -106,6 +107,7 @@ class SkillRunner:
         forces = np.where(np.asarray(ph.grip_force) > 0, ph.grip_force, 0.0)
         # completion
         self.phase_time += c.dt
+        self.clock += c.dt
         pos_err = np.linalg.norm(goal_pos - np.asarray(tcp_pos))
         rot_err = np.linalg.norm(mat_to_rotvec(goal_rot @ np.asarray(tcp_rot).T))
         hand_settled = np.all(np.abs(self.closure - target) < 1e-6) or np.all(touching | ~closing)

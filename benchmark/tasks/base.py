@@ -81,6 +81,7 @@ class SceneState:
 
     objects: dict[str, Pose]
     values: dict[str, float] = field(default_factory=dict)
+    t: float = 0.0      # s: the instant the scene shows, stamped by the executor for a Phase.update
 
     def position_starts(self, axisymmetric=()) -> tuple[int, ...]:
         """Where each object's position (3) starts in :meth:`vector`, in the task's order."""
@@ -122,20 +123,23 @@ class Phase:
     """One step of a skill.
 
     ``pos``/``rot``: tcp target (world position m, rotation matrix). ``closure``: per finger
-    (thumb..pinky) in [0, 1] between the hand's open and closed synergy ends. ``grip_force``:
-    target normal force per finger (N) held once in contact. ``speed``: nominal tcp speed for
-    reaching (m/s). ``done``: completion predicate on a Percept, checked once the target is
-    reached; ``timeout_s``: the phase is abandoned after that. ``hold_s``: dwell before done.
-    ``update(scene) -> (pos, rot)``: when given, the target is re-computed every step from the
-    perceived scene (tracking a moving object). ``skip_if(percept)``: checked when the phase
-    starts; true skips it (e.g. further twist cycles once the cap is off). ``meta``: free-form
-    hints for executors; ``meta["press"]`` marks a phase that works the held part against a
-    resistance (pressed into a socket, turned against its thread), so a change of the load felt
-    at the fingers is expected there, not a collision, and a rise of the felt grip is the push
-    coming through the part (the fingers do not ease off); ``meta["thread"]`` marks a phase that
-    holds a part on its thread (squeezed, turned): the load felt is the thread's reaction, expected,
-    without the pressing grip. ``meta["touch"]`` marks a phase whose fingers close onto the object
-    to be grasped: their contact with it is meant.
+    (thumb..pinky) in [0, 1] between the hand's open and closed synergy ends. ``grip_force``: target
+    normal force per finger (N) held once in contact. ``speed``: nominal tcp speed for reaching
+    (m/s). ``done``: completion predicate on a Percept, checked once the target is reached;
+    ``timeout_s``: the phase is abandoned after that. ``hold_s``: dwell before done. ``update(scene)
+    -> (pos, rot)``: when given, the target is re-computed every step from the perceived scene
+    (tracking a moving object; ``scene.t`` is the time it shows, so that a target that moves with
+    time, a search, moves at the same speed whoever calls it how often). ``skip_if(percept)``:
+    checked when the phase starts; true skips it (e.g. further twist cycles once the cap is off).
+    ``meta``: free-form hints for executors; ``meta["press"]`` marks a phase that works the held
+    part against a resistance (pressed into a socket, turned against its thread), so a change of the
+    load felt at the fingers is expected there, not a collision, and a rise of the felt grip is the
+    push coming through the part (the fingers do not ease off); ``meta["thread"]`` marks a phase
+    that holds a part on its thread (squeezed, turned): the load felt is the thread's reaction,
+    expected, without the pressing grip. ``meta["search"]`` marks a phase that feels for an opening
+    with the held part (a peg on the board round its hole): the operator presses only lightly
+    (``OperatorParams.search_press_mm``). ``meta["touch"]`` marks a phase whose fingers close onto
+    the object to be grasped: their contact with it is meant.
     """
 
     name: str

@@ -7,8 +7,10 @@ when it is brought over the hole within the clearance and upright; the holes go 
 table (``hole_depth`` deep). The pegs are carried in a pinch, held by friction only: the grip
 force sets how much load the pads can hold before the peg slips out (weight, the jerk of the
 transport, the scrape of the peg on the hole's rim). The skill, per peg: pinch it high, lift,
-carry, servo its lower end over the hole and upright (``PegServo``), push it 15 mm in, open the
-fingers (the thumb stays closed until the hand is up) and let it drop home.
+carry, servo its lower end over the hole and upright (``PegServo``), set it on the board and feel
+for the hole with a light press along a spiral until it drops in (``PegSearch``: no one sees a
+peg against its hole to the 1.5 mm of clearance), push it 15 mm in, open the fingers (the thumb
+stays closed until the hand is up) and let it drop home.
 
 Success: every hole holds a peg, upright, whose lower end is at least ``insert_frac`` of the
 hole depth below the board's top. Failures: ``peg_dropped`` (a peg fell off the table), ``timeout``.
@@ -29,6 +31,7 @@ from .base import Phase, Pose, SceneState, Skill, Status, Task, TaskParams, regi
 from .common import GEOM, add_geom, add_object, set_free_pose, tilt_deg, top_grasp, uniform
 
 N_PEGS = 4
+SEARCH_SINK = 0.006      # m: the seat aims the peg end this far into the hole (blocked by the face until found)
 PEG_COLORS = ((0.85, 0.3, 0.2, 1), (0.2, 0.6, 0.85, 1), (0.3, 0.75, 0.3, 1), (0.9, 0.75, 0.2, 1))
 
 
@@ -178,8 +181,9 @@ class PegInsertion(Task):
             def skip(p, k=k) -> bool:
                 return p.scene.values[f"hole{k}_filled"] > 0.5
 
-            align = PegServo(k, hole, 0.01, L)
-            insert = PegServo(k, hole, -insert_depth, L)
+            # the offset a servo integrates is the arm's droop in free air: the seat (on the board,
+            # held by its friction) and the insert (in the hole, held by its walls) start without it
+            search = PegSearch(PegServo(k, hole, L), sink=SEARCH_SINK)
             nominal = (np.array([*hole[:2], carry_z]), rot)
 
             def aligned(pc, k=k, hole=hole) -> bool:
@@ -195,11 +199,16 @@ class PegInsertion(Task):
                 Phase(f"carry{k}", np.array([*hole[:2], carry_z]) + (grasp - peg0)[[0, 1, 2]] * [1, 1, 0], rot,
                       closure=close, grip_force=grip, speed=0.2, tol=0.01, skip_if=skip),
                 Phase(f"align{k}", *nominal, closure=close, grip_force=grip, speed=0.08, tol=0.004,
-                      hold_s=0.3, update=align, done=aligned, skip_if=skip),
+                      hold_s=0.3, update=PegServo(k, hole, L).to(0.01), done=aligned, skip_if=skip),
+                # down onto the board, pressing lightly, feeling for the hole in a spiral until the peg
+                # drops in (``PegSearch``)
+                Phase(f"seat{k}", *nominal, closure=close, grip_force=grip, speed=0.02, tol=0.001,
+                      timeout_s=search.period + 1.0, update=search, done=search.done, skip_if=skip,
+                      meta={"press": True, "search": True}),
                 # into the hole far enough that its walls keep the peg upright, then let go with the
                 # fingers (the opened thumb would hang into the board, it opens once the hand is up)
                 Phase(f"insert{k}", *nominal, closure=close, grip_force=grip, speed=0.04, tol=0.004,
-                      update=insert, skip_if=skip),
+                      update=PegServo(k, hole, L).to(-insert_depth), skip_if=skip, meta={"press": True}),
                 # done once the peg has dropped home (or after a second: the runner only times a phase
                 # out while its target is not reached)
                 Phase(f"release{k}", *nominal, closure=thumb_only, tol=0.01, timeout_s=1.5,
@@ -219,32 +228,91 @@ def peg_end(scene: SceneState, k: int, length: float) -> np.ndarray:
 
 
 class PegServo:
-    """``Phase.update`` target that brings peg ``k``'s lower end over ``hole`` (xy) at ``dz`` above
-    the board's top, upright, from the perceived hand and peg poses (the peg as it sits in the hand
-    now). The hand is turned about the tcp by the rotation that makes the peg's axis vertical (a
-    peg tilted in the grasp by more than clearance / depth jams on the rim). Across xy the
-    correction is integrated: the arm's joint servos leave a steady offset of a millimetre or two
-    (the fingers' weight), as large as the clearance; the integral is bounded so that a peg caught
-    on the rim is not pushed sideways with the arm's full stiffness."""
+    """Brings peg ``k``'s lower end over ``hole`` (xy) at ``dz`` above the board's top, upright, from
+    the perceived hand and peg poses (the peg as it sits in the hand now). The hand is turned about
+    the tcp by the rotation that makes the peg's axis vertical (a peg tilted in the grasp by more
+    than clearance / depth jams on the rim). Across xy the correction is integrated: the arm's joint
+    servos leave a steady offset of a millimetre or two (the fingers' weight), as large as the
+    clearance; the integral is bounded so that a peg caught on the rim is not pushed sideways with
+    the arm's full stiffness."""
 
-    def __init__(self, k: int, hole: np.ndarray, dz: float, length: float, gain: float = 0.3,
+    def __init__(self, k: int, hole: np.ndarray, length: float, gain: float = 0.3,
                  max_offset: float = 0.004, max_tilt: float = np.radians(15.0)):
-        self.k, self.hole, self.dz, self.length = k, np.asarray(hole, dtype=float), dz, length
+        self.k, self.hole, self.length = k, np.asarray(hole, dtype=float), length
         self.gain, self.max_offset, self.max_tilt = gain, max_offset, max_tilt
         self.offset = np.zeros(2)
 
-    def target(self, scene: SceneState, integrate: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    def upright(self, scene: SceneState) -> tuple[np.ndarray, np.ndarray]:
+        """(3,) the peg's lower end and (3, 3) the hand's rotation once the hand is turned (about the
+        tcp) to stand the peg upright."""
         hand = scene.objects["hand"]
         peg = scene.objects[f"peg{self.k}"]
         axis = peg.mat[:, 2] * (1.0 if peg.mat[2, 2] >= 0 else -1.0)
         c = np.cross(axis, [0.0, 0.0, 1.0])
         sin = np.linalg.norm(c)
-        upright = np.eye(3) if sin < 1e-6 else axis_angle_mat(c / sin, min(np.arcsin(min(sin, 1.0)), self.max_tilt))
-        end = hand.pos + upright @ (peg_end(scene, self.k, self.length) - hand.pos)
-        err = self.hole + np.array([0.0, 0.0, self.dz]) - end
+        turn = np.eye(3) if sin < 1e-6 else axis_angle_mat(c / sin, min(np.arcsin(min(sin, 1.0)), self.max_tilt))
+        return hand.pos + turn @ (peg_end(scene, self.k, self.length) - hand.pos), turn @ hand.mat
+
+    def target(self, scene: SceneState, dz: float, integrate: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        """tcp pose that puts the (uprighted) peg end ``dz`` above the hole's top."""
+        end, rot = self.upright(scene)
+        err = self.hole + np.array([0.0, 0.0, dz]) - end
         if integrate:
             self.offset = np.clip(self.offset + self.gain * err[:2], -self.max_offset, self.max_offset)
-        return hand.pos + err + np.array([*self.offset, 0.0]), upright @ hand.mat
+        return scene.objects["hand"].pos + err + np.array([*self.offset, 0.0]), rot
+
+    def to(self, dz: float):
+        """A ``Phase.update`` to ``dz`` above the hole, integrating the offset."""
+        return lambda scene: self.target(scene, dz, integrate=True)
+
+
+class PegSearch:
+    """``Phase.update`` and ``done`` of a seat: the peg's lower end goes down onto the board over the
+    hole as seen, aimed ``sink`` into it. The operator sees the peg against the hole no better than
+    her relative judgement allows (an error of a millimetre or two, against 1.5 mm of clearance), so
+    she feels for it, as people do with a peg or a plug: from when the peg end is seen within
+    ``rest`` of the face she moves it along an Archimedean spiral about the hole as seen, ``pitch``
+    per turn (under twice the clearance, so that no place is skipped), at ``speed`` along the path,
+    out to ``r_max`` and round again. The phase marks the search (``meta["search"]``), so her press
+    stays light (``OperatorParams.search_press_mm``). Once the peg end is seen ``drop`` below the
+    face it has dropped into the hole: the search stops, the target keeps the peg where it is
+    across, ``sink`` down, and :meth:`done` is true. Time is the scene's (``SceneState.t``), so the
+    spiral is the same whoever calls it how often."""
+
+    def __init__(self, servo: PegServo, sink: float, pitch: float = 0.001, speed: float = 0.004,
+                 r_max: float = 0.004, rest: float = 0.003, drop: float = 0.003):
+        self.servo, self.sink, self.pitch, self.speed, self.r_max = servo, sink, pitch, speed, r_max
+        self.rest, self.drop = rest, drop
+        self.t_rest: float | None = None
+        self.dropped = False
+
+    @property
+    def period(self) -> float:
+        """s to run the spiral out to ``r_max`` (arc length b theta^2 / 2 at r = b theta = r_max)."""
+        return 0.5 * self.r_max**2 / (self.pitch / (2 * np.pi)) / self.speed
+
+    def spiral(self, t: float) -> np.ndarray:
+        """(2,) the search point's offset from the hole's centre (m) at time ``t``: r = b theta with
+        b = pitch / 2 pi, at arc length s = b theta^2 / 2 travelled at ``speed`` since the rest."""
+        if self.t_rest is None:
+            return np.zeros(2)
+        b = self.pitch / (2 * np.pi)
+        s = self.speed * (max(t - self.t_rest, 0.0) % self.period)
+        theta = np.sqrt(2 * s / b)
+        return b * theta * np.array([np.cos(theta), np.sin(theta)])
 
     def __call__(self, scene: SceneState) -> tuple[np.ndarray, np.ndarray]:
-        return self.target(scene, integrate=True)
+        pos, rot = self.servo.target(scene, -self.sink)
+        end, _ = self.servo.upright(scene)
+        depth = self.servo.hole[2] - end[2]
+        self.dropped = self.dropped or depth > self.drop
+        if self.dropped:
+            pos[:2] = scene.objects["hand"].pos[:2]
+            return pos, rot
+        if self.t_rest is None and depth > -self.rest:
+            self.t_rest = scene.t
+        pos[:2] += self.spiral(scene.t)
+        return pos, rot
+
+    def done(self, pc) -> bool:
+        return self.dropped

@@ -35,7 +35,7 @@ Behaviour, phase by phase:
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -236,7 +236,7 @@ class HumanOperator:
 
     def _target(self, ph: Phase, seen: Seen) -> tuple[np.ndarray, np.ndarray]:
         if ph.update is not None:
-            pos, rot = ph.update(seen.scene)
+            pos, rot = ph.update(replace(seen.scene, t=seen.t_state))
         else:
             pos, rot = ph.pos, ph.rot
         return np.asarray(pos, dtype=float), np.asarray(rot, dtype=float)
@@ -279,7 +279,7 @@ class HumanOperator:
             lim_r = np.radians(self.p.max_push_past_deg)
             if np.linalg.norm(w) > lim_r:
                 hr = rotvec_to_mat(w * (lim_r / np.linalg.norm(w))) @ np.asarray(seen.tcp_rot)
-        goal, goal_rot = hp + e, rotvec_to_mat(er) @ hr
+        goal, goal_rot = self._light_press(ph, hp + e, seen.tcp_pos), rotvec_to_mat(er) @ hr
         # with an object in hand the operator keeps to the task's transport speed (careful carrying
         # is part of the task instruction), and so does a free move that ends near an object (the
         # hand slows as it nears what it will touch); other free moves only to the human limits
@@ -290,6 +290,15 @@ class HumanOperator:
         self.state.submovements += 1
         self.state.corrective += kind == "corrective"
         self.next_look = self.sub.t_end + self._latency()
+
+    def _light_press(self, ph: Phase, goal: np.ndarray, tcp: np.ndarray) -> np.ndarray:
+        """The goal of a move, except in a phase that feels for an opening (``Phase.meta["search"]``):
+        there the hand goes at most ``search_press_mm`` below the seen robot hand, however far below
+        the target is (a peg resting on the board is pressed lightly, not with all the push she has)."""
+        if ph.meta.get("search"):
+            goal = np.array(goal, dtype=float)
+            goal[2] = max(goal[2], float(tcp[2]) - 1e-3 * self.p.search_press_mm)
+        return goal
 
     def _near_object(self, goal, seen: Seen) -> bool:
         """Whether a free move to ``goal`` comes into the neighbourhood of a seen object (ends within

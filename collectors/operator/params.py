@@ -141,6 +141,12 @@ class OperatorParams:
                                              "corrections take the operator's hand (her grip and arm stretch at "
                                              "~10 N); beyond it she no longer adds corrections")
     max_push_past_deg: float = _p(10.0, "deg", "[EST] 5-15 deg: the same for orientation")
+    search_press_mm: float = _p(1.0, "mm", "[EST] 0.5-3 mm: feeling for an opening with a held part (a peg "
+                                           "on the board round its hole, ``Phase.meta['search']``): her hand "
+                                           "goes at most this far below the blocked robot hand, a light press "
+                                           "(kinesthetic: 0.5 N through her 500 N/m hand stiffness), the "
+                                           "0.5-0.64 N people use when feeling a smooth surface for a "
+                                           "recessed target (Smith, Gosselin & Houde, Exp Brain Res 144:211, 2002)")
     near_object_mm: float = _p(100.0, "mm", "[EST] 50-150 mm: a free move that brings the hand from farther away "
                                             "to within this distance of a seen object keeps to the phase's "
                                             "speed, as a carrying move does: the hand slows as it nears what "

@@ -390,6 +390,22 @@ def test_closing_on_the_object_and_letting_go_of_it_expect_contact():
     assert h.expects_contact
 
 
+def test_feeling_for_an_opening_presses_lightly_whatever_the_target():
+    """In a search phase the hand goes at most search_press_mm below the robot hand (a peg on the
+    board pressed lightly); elsewhere, and upwards, the goal is the goal."""
+    from benchmark.tasks import Phase
+    from collectors.operator.human import HumanOperator
+
+    h = object.__new__(HumanOperator)
+    h.p = OperatorParams()
+    z, eye = np.zeros(3), np.eye(3)
+    tcp, deep, up = np.array([0.6, 0.0, 0.12]), np.array([0.601, 0.0, 0.10]), np.array([0.6, 0.0, 0.13])
+    search, other = Phase("seat0", z, eye, meta={"search": True}), Phase("insert0", z, eye)
+    assert h._light_press(search, deep, tcp) == pytest.approx([0.601, 0.0, 0.12 - 1e-3 * h.p.search_press_mm])
+    assert h._light_press(other, deep, tcp) == pytest.approx(deep)
+    assert h._light_press(search, up, tcp) == pytest.approx(up)
+
+
 def test_a_retry_leaves_her_hand_where_it_is():
     """Starting over mid-move (a held object lost), the operator's hand stays where it is while she
     looks again: not back where it last stopped (which would yank the robot hand across the

@@ -62,18 +62,18 @@ def test_classify_puts_the_arm_first_then_stops_fingers_holding():
 
 @pytest.mark.skipif("kinesthetic" not in COLLECTORS, reason="kinesthetic collector unavailable")
 def test_kinesthetic_load_stops_show_as_time_stopped():
-    # peg_insertion seed 1: the peg scrapes the hole's rim as it goes in, a load beyond the one the
-    # operator predicts; contact is expected while inserting, so only that unexpected load can stop
-    # her there. (The syringe's drag on its rails, this test's case before reaches were planned
-    # within her strength, no longer does: lifted more slowly, seeds 0-9 lift without a stop.)
-    m = _attempt("kinesthetic", "peg_insertion", 1, 14.0)
+    # toothpaste_squeezing seed 9: lifting the tube, she feels a load beyond the one she predicts from
+    # its weight and her planned acceleration; the grasp held it, so only that unexpected load can stop
+    # her there. (The peg's scrape on the hole's rim, this test's case before, is now expected: the
+    # insert is a press.)
+    m = _attempt("kinesthetic", "toothpaste_squeezing", 9, 9.0)
     info = m["collector_info"]
-    insert = [p for p in info["phase_time"] if p["name"] == "insert0"]
-    assert info["load_stops"] > 0 and insert
-    load, contact = info["stops_by_phase"]["insert0"]
+    lift = [p for p in info["phase_time"] if p["name"] == "lift"]
+    assert info["load_stops"] > 0 and lift
+    load, contact = info["stops_by_phase"]["lift"]
     assert load > 0 and contact == 0
-    assert insert[0]["time_by_activity"]["stopped"] > 0
-    assert info["time_by_activity"]["stopped"] >= insert[0]["time_by_activity"]["stopped"]
+    assert lift[0]["time_by_activity"]["stopped"] > 0
+    assert info["time_by_activity"]["stopped"] >= lift[0]["time_by_activity"]["stopped"]
 
 
 @pytest.mark.skipif("teleop" not in COLLECTORS, reason="teleop collector unavailable")

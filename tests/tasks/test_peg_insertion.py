@@ -107,3 +107,66 @@ def test_oracle_inserts_all_pegs(env):
     r = run_oracle(env, 2)
     assert r.status == "success"
     assert env.task.inserted(env.world.data).all()
+
+
+def _scene(t: float, end_xy=(0.0, 0.0), end_z: float = 0.001, length: float = 0.08):
+    """Peg 0 upright, its lower end at ``end_xy`` (m, from the hole at the origin) ``end_z`` above
+    the board's top (z 0), the hand 12 mm under the peg's top."""
+    from benchmark.tasks.base import Pose, SceneState
+    up = np.array([1.0, 0.0, 0.0, 0.0])
+    peg = np.array([*end_xy, end_z + length / 2])
+    return SceneState({"peg0": Pose(peg, up), "hole0": Pose(np.zeros(3), up),
+                       "hand": Pose(peg + [0.0, 0.0, length / 2 - 0.012], up)}, {}, t)
+
+
+def test_search_spiral_has_its_pitch_and_speed_whoever_calls_it_how_often():
+    """The seat's search point runs along r = pitch theta / 2 pi at ``speed`` from when the peg end
+    rests on the face, the same at 10 Hz (an operator's looks) and at 100 Hz (the oracle's steps),
+    and the rings are closer than twice the clearance, so no place round the hole is skipped."""
+    from benchmark.tasks.peg_insertion import PegSearch, PegServo
+
+    def path(rate: float) -> np.ndarray:
+        s = PegSearch(PegServo(0, np.zeros(3), 0.08), sink=0.006)
+        out = []
+        for t in np.arange(0.0, 3.0, 1.0 / rate):
+            pos, _ = s(_scene(t))
+            out.append((t, *pos[:2]))
+        return np.array(out)
+
+    slow, fast = path(10.0), path(100.0)
+    s = PegSearch(PegServo(0, np.zeros(3), 0.08), sink=0.006)
+    s(_scene(0.0))
+    ts = np.linspace(0.5, 12.5, 2000)
+    p = np.array([s.spiral(t) for t in ts])
+    r = np.hypot(p[:, 0], p[:, 1])
+    theta = 2 * np.pi * r / s.pitch                     # the angle that radius has on the spiral
+    assert np.allclose(p, r[:, None] * np.c_[np.cos(theta), np.sin(theta)], atol=1e-6)
+    assert s.pitch < 2 * 0.0015
+    speed = np.linalg.norm(np.diff(p, axis=0), axis=1) / np.diff(ts)
+    assert np.median(speed) == pytest.approx(s.speed, rel=0.1)
+    assert s.r_max - s.pitch < r.max() <= s.r_max      # out to r_max in 12.5 s ...
+    assert np.hypot(*s.spiral(13.0)) < 0.001           # ... and round again
+    # the targets at the common instants agree (the hand's position held fixed across calls)
+    common = slow[:, 0]
+    fast_at = fast[np.searchsorted(fast[:, 0], common - 1e-9)]
+    assert np.abs(fast_at[:, 1:] - slow[:, 1:]).max() < 1e-6
+    assert np.ptp(slow[:, 1]) > 0.003          # it does move: a few mm across
+
+
+def test_search_stops_once_the_peg_has_dropped_into_the_hole():
+    """While the peg end rests on the face the target circles the hole and done is false; once it
+    is seen ``drop`` below the face the target stays over the peg and done is true."""
+    from benchmark.tasks.peg_insertion import PegSearch, PegServo
+
+    s = PegSearch(PegServo(0, np.zeros(3), 0.08), sink=0.006)
+    high, _ = s(_scene(0.0, end_z=0.02))                    # still above the board: no search yet
+    assert np.allclose(high[:2], 0.0) and s.t_rest is None
+    s(_scene(0.1))
+    moved, _ = s(_scene(1.0))
+    assert np.hypot(*moved[:2]) > 0.001 and not s.done(None)
+    assert moved[2] == pytest.approx(-0.006 + 0.08 - 0.012, abs=1e-9)      # aimed sink into the hole
+    dropped, _ = s(_scene(1.1, end_xy=(0.0012, -0.0005), end_z=-0.004))
+    assert s.done(None)
+    assert dropped[:2] == pytest.approx([0.0012, -0.0005], abs=1e-9)       # over the peg, where it is
+    again, _ = s(_scene(2.0, end_xy=(0.0012, -0.0005), end_z=-0.004))
+    assert again[:2] == pytest.approx(dropped[:2])
