@@ -170,6 +170,10 @@ class PegInsertion(Task):
         phases: list[Phase] = []
         # nearest-first: peg k goes to hole k (both rows are ordered along y)
         for k in range(N_PEGS):
+            if scene.values[f"hole{k}_filled"] > 0.5:
+                # a re-plan (a retry) leaves the pegs already home alone: their release would open the
+                # hand on the peg it may hold now
+                continue
             peg0 = scene.objects[f"peg{k}"].pos
             top0 = peg0 + np.array([0, 0, L / 2])
             grasp = top0 - np.array([0, 0, grip_below_top])

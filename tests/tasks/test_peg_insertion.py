@@ -170,3 +170,18 @@ def test_search_stops_once_the_peg_has_dropped_into_the_hole():
     assert dropped[:2] == pytest.approx([0.0012, -0.0005], abs=1e-9)       # over the peg, where it is
     again, _ = s(_scene(2.0, end_xy=(0.0012, -0.0005), end_z=-0.004))
     assert again[:2] == pytest.approx(dropped[:2])
+
+
+def test_a_replan_leaves_the_pegs_already_home_alone(env):
+    """The skill planned with holes 0 and 2 filled has no phase for pegs 0 and 2 (a retry's re-plan
+    would otherwise run their release, opening the hand on the peg it holds)."""
+    env.reset(seed=0)
+    t, m, d = env.task, env.world.model, env.world.data
+    for k in (0, 2):
+        _drop_over_hole(env, k, k)
+    _settle(env, 0.8)
+    scene = t.perceive(m, d)
+    assert [scene.values[f"hole{k}_filled"] for k in range(N_PEGS)] == [1.0, 0.0, 1.0, 0.0]
+    names = [ph.name for ph in t.skill(scene, env.world.hand).phases]
+    assert names and {n[-1] for n in names} == {"1", "3"}
+    assert "release1" in names and "release0" not in names
