@@ -323,12 +323,20 @@ class ChargerPlugging(Task):
             # (the slot walls either guide the prongs in or stop them at the face)
             return bool(np.hypot(err[0], err[1]) < 0.0006 and abs(dyaw) < np.radians(1.5)) or pc.phase_time > 4.0
 
-        return Skill([
+        # a re-plan (a retry after an insert that timed out) with the plug still in the hand: lift it
+        # off the face and try again from the carry, instead of opening the hand to re-grasp it
+        # (off its dock, not down on the table, the hand round it: a push may have slid it in the pinch)
+        in_hand = (np.hypot(*(ch.pos - scene.objects["dock"].pos)[:2]) > 0.03 and ch.pos[2] - TABLE_TOP > 0.02
+                   and np.linalg.norm(scene.objects["hand"].pos - ch.pos) < 0.05)
+        acquire = [] if in_hand else [
             Phase("approach", grasp + [0, 0, 0.08], rot, tol=0.01),
             Phase("descend", grasp, rot, tol=0.004, speed=0.12),
             *gentle_grasp(grasp, rot, held, hold, contact, hold_s=0.6, tol=0.006),
             Phase("lift", grasp + [0, 0, 0.06], rot, closure=close, grip_force=hold, speed=0.08, tol=0.01,
                   hold_s=0.2),
+        ]
+        return Skill([
+            *acquire,
             Phase("carry", grasp, rot, closure=close, grip_force=hold, speed=0.15, tol=0.006,
                   update=plug_goal(0.03, learn=False), done=carried),
             Phase("align", grasp, rot, closure=close, grip_force=hold, speed=0.04, tol=0.0015, hold_s=0.3,

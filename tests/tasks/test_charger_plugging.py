@@ -103,3 +103,24 @@ def test_oracle_plugs_the_charger_in(env):
     assert env.task.prong_depths(env.world.data).min() >= env.task.params.success_depth
     # the grip held the charger against the insertion force: the fingers pressed during the push
     assert r.fingertip_force[-5:, 0].mean() > 2.0
+
+
+def test_a_replan_with_the_plug_in_hand_keeps_it():
+    """Planned with the charger in its dock the skill starts by approaching it, open-handed; planned
+    with it out of the dock in the hand (a retry after an insert that timed out) it starts at the
+    carry, the pinch closed: the operator does not open her hand on the plug she holds."""
+    from benchmark.tasks.base import Pose, SceneState
+
+    e = E.make("charger_plugging", hand="xhand", render=False)
+    e.reset(seed=0)
+    t, hand = e.task, e.world.hand
+    scene = t.perceive(e.world.model, e.world.data)
+    first = t.skill(scene, hand).phases[0]
+    assert first.name == "approach" and not np.any(first.closure)
+    ch = scene.objects["charger"]
+    up = Pose(ch.pos + np.array([0.12, 0.08, 0.05]), ch.quat)
+    held = SceneState({**scene.objects, "charger": up,
+                       "hand": Pose(up.pos + np.array([0.0, 0.0, 0.025]), scene.objects["hand"].quat)}, scene.values)
+    first = t.skill(held, hand).phases[0]
+    assert first.name == "carry" and np.all(first.closure[:3] > 0) and np.any(first.grip_force > 0)
+    e.close()
