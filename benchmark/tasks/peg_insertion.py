@@ -279,9 +279,9 @@ class PegSearch:
     per turn (under twice the clearance, so that no place is skipped), at ``speed`` along the path,
     out to ``r_max`` and round again. The phase marks the search (``meta["search"]``), so her press
     stays light (``OperatorParams.search_press_mm``). Once the peg end is seen ``drop`` below the
-    face it has dropped into the hole: the search stops, the target keeps the peg where it is
-    across, ``sink`` down, and :meth:`done` is true. Time is the scene's (``SceneState.t``), so the
-    spiral is the same whoever calls it how often."""
+    face it has dropped into the hole: the search stops, the target is the hand where it is (a
+    peg that slid deeper in the pinch is not pulled back up), and :meth:`done` is true. Time is the
+    scene's (``SceneState.t``), so the spiral is the same whoever calls it how often."""
 
     def __init__(self, servo: PegServo, sink: float, pitch: float = 0.001, speed: float = 0.004,
                  r_max: float = 0.004, rest: float = 0.003, drop: float = 0.003):
@@ -310,9 +310,8 @@ class PegSearch:
         end, _ = self.servo.upright(scene)
         depth = self.servo.hole[2] - end[2]
         self.dropped = self.dropped or depth > self.drop
-        if self.dropped:
-            pos[:2] = scene.objects["hand"].pos[:2]
-            return pos, rot
+        if self.dropped:            # hold where it is: never pull a peg that went deeper back up
+            return scene.objects["hand"].pos.copy(), rot
         if self.t_rest is None and depth > -self.rest:
             self.t_rest = scene.t
         pos[:2] += self.spiral(scene.t)

@@ -155,7 +155,8 @@ def test_search_spiral_has_its_pitch_and_speed_whoever_calls_it_how_often():
 
 def test_search_stops_once_the_peg_has_dropped_into_the_hole():
     """While the peg end rests on the face the target circles the hole and done is false; once it
-    is seen ``drop`` below the face the target stays over the peg and done is true."""
+    is seen ``drop`` below the face the target is the hand where it is, however deep the peg went
+    (never pulled back up), and done is true."""
     from benchmark.tasks.peg_insertion import PegSearch, PegServo
 
     s = PegSearch(PegServo(0, np.zeros(3), 0.08), sink=0.006)
@@ -165,11 +166,10 @@ def test_search_stops_once_the_peg_has_dropped_into_the_hole():
     moved, _ = s(_scene(1.0))
     assert np.hypot(*moved[:2]) > 0.001 and not s.done(None)
     assert moved[2] == pytest.approx(-0.006 + 0.08 - 0.012, abs=1e-9)      # aimed sink into the hole
-    dropped, _ = s(_scene(1.1, end_xy=(0.0012, -0.0005), end_z=-0.004))
+    deep = _scene(1.1, end_xy=(0.0012, -0.0005), end_z=-0.02)               # slid 20 mm in, past the sink
+    dropped, _ = s(deep)
     assert s.done(None)
-    assert dropped[:2] == pytest.approx([0.0012, -0.0005], abs=1e-9)       # over the peg, where it is
-    again, _ = s(_scene(2.0, end_xy=(0.0012, -0.0005), end_z=-0.004))
-    assert again[:2] == pytest.approx(dropped[:2])
+    assert dropped == pytest.approx(deep.objects["hand"].pos, abs=1e-12)
 
 
 def test_a_replan_leaves_the_pegs_already_home_alone(env):
