@@ -31,14 +31,14 @@ SHORT: dict[str, str] = {
                     "holder is pulled out, or the open fingers catch the cap and the neck turning back (back-phase "
                     "contact stops) until the give-up time. Each 100 deg wrist turn turns the cap 34-46 deg: the "
                     "pads creep round it (MuJoCo's soft friction; with noslip_iterations 10: 58-76 deg)",
-    "peg_insertion": "6/20 (8 peg_dropped, 6 gave_up; 0/20 before reaches were planned within her strength). The "
-                     "rest jam in the insert: the peg, tilted 5-10 deg in the pinch by the lift, catches the rim "
-                     "and turns out of the fingers (seed 4: 36 deg); align passes on the seen error (< 0.8 mm) "
-                     "against 1.5 mm clearance",
-    "charger_plugging": "15/20 (5 dropped). Traced at 2a924ca (13/20, 6 of 7 after a not_done retry): align ends on "
-                        "the seen error with the blades 2.3 mm off across their 1.5 mm thickness (0.6 mm clearance); "
-                        "the seat's spiral stays inside its 4 mm tolerance, and a lateral push rolls the plug about "
-                        "the pinch axis instead of sliding its tips",
+    "peg_insertion": "12/20 (6 gave_up, 2 peg_dropped; 6/20 before the seat's search, 0/20 before reaches were "
+                     "planned within her strength). Traced at eac531d: the peg, pinched by the thumb and index "
+                     "pads only (the middle finger on its side), swings about the pinch axis in lift and carry "
+                     "(seed 5 peg 1: 34 deg), slips out, and the regrasp of the fallen peg times out",
+    "charger_plugging": "15/20 (3 misaligned_timeout, 2 dropped). Traced at eac531d: the insert times out (the "
+                        "10 N push slides the plug up to 24 mm in the pinch instead of into the slots); the retry "
+                        "now keeps the plug and tries again, and times out again. At 2a924ca: align ends on the seen "
+                        "error with the blades 2.3 mm off across their 1.5 mm thickness (0.6 mm clearance)",
     "syringe_pressing": "17/20 (1 dropped, 1 barrel_slipped, 1 knocked_off). Traced at 2a924ca (seed 11): the "
                         "fingers, pre-shaped ahead of the open thumb, meet the barrel first and shove the 18 g "
                         "syringe along its rails before the thumb catches it",
@@ -48,8 +48,8 @@ SHORT: dict[str, str] = {
 SLOW: dict[str, str] = {
     "cap_twisting": "42.9 CPU-s per success (28.3 in a run alone): 17 of 20 succeed, a 91 s demo (median) of "
                     "~20 twist cycles",
-    "peg_insertion": "137 CPU-s per success: 6 of 20 succeed, failed attempts run to the give-up time",
-    "charger_plugging": "12.8 CPU-s per success (10.0 and 8.4 in runs alone): 15 of 20 succeed",
+    "peg_insertion": "47.3 CPU-s per success: 12 of 20 succeed, failed attempts run to the give-up time",
+    "charger_plugging": "11.7 CPU-s per success: 15 of 20 succeed, failed attempts retry the insert",
 }
 
 
