@@ -55,10 +55,11 @@ def _collect(name: str, task: str, preset: str = "default") -> dict:
 
 #: bars not met, each with its traced mechanism; strict: the test fails when one starts passing
 KNOWN_SHORT = {
-    "charger_plugging": "16/20 (profile collection, 60d2131): seeds 5, 9, 15, 17 time out in insert, retry, and "
-                        "drop the plug as the hand leaves it for the re-approach",
-    "cap_twisting": "17/20 (profile collection, 60d2131): seeds 3, 5, 17 drop the bottle after turns that time "
-                    "out with the fingers slipping round the cap (seed 5: 18 load stops in the final lift)",
+    "cup_picking": "15/20 (profile collection at 34f6645): 3 dropped, 2 cup_crushed; 20/20 at ecba179, before "
+                   "0795851 (thumb and fingers share the squeeze correction, reaches within her strength); "
+                   "not traced yet",
+    "charger_plugging": "17/20 (profile collection at b54c6af): 2 dropped, 1 misaligned_timeout; the insert times "
+                        "out and the retry, which now keeps the plug in hand, times out again",
 }
 
 
@@ -86,13 +87,14 @@ def test_teleop_counts_and_times_are_reported(task):
 #: tasks where the ideal interface stays more than 2/20 below kinesthetic, with the traced
 #: mechanism; strict: the test fails when one starts passing
 IDEAL_SHORT: dict[str, str] = {
-    "cup_picking": "4/10 vs kinesthetic 10/10 (profile collection, seeds 0-9): crushed 5 of 10 with the glove's "
-                   "closed-loop grip; not traced yet",
-    "cap_twisting": "1/10 vs 8/10 (seeds 0-9): the bottle is pushed from its holder (holder contact 60-170 N) while "
-                    "the position-controlled arm imposes the operator's arc on a cap fixed by its thread; the "
-                    "teacher's arm yields through the spring coupling, the glove renders no arm force",
-    "charger_plugging": "1/10 vs 8/10 (seeds 0-9): dropped after align and insert time out; not traced beyond "
-                        "seed 2 (the lift from the dock stalls, then the plug slips in carry)",
+    "cup_picking": "3/10 (profile collection at 34f6645, seeds 0-9; kinesthetic 15/20 on seeds 0-19): crushed or "
+                   "dropped with the glove's closed-loop grip; not traced yet",
+    "cap_twisting": "1/10 vs kinesthetic 20/20 (34f6645): the bottle is pushed from its holder (holder contact "
+                    "60-170 N at 60d2131) while the position-controlled arm imposes the operator's arc on a cap "
+                    "fixed by its thread; the teacher's arm yields through the spring coupling, the glove renders "
+                    "no arm force",
+    "charger_plugging": "1/10 vs kinesthetic 17/20 (b54c6af): not traced beyond seed 2 at 60d2131 (the lift from "
+                        "the dock stalls, then the plug slips in carry)",
 }
 
 
