@@ -306,9 +306,11 @@ class PegSearch:
         return b * theta * np.array([np.cos(theta), np.sin(theta)])
 
     def __call__(self, scene: SceneState) -> tuple[np.ndarray, np.ndarray]:
-        pos, rot = self.servo.target(scene, -self.sink)
-        end, _ = self.servo.upright(scene)
-        depth = self.servo.hole[2] - end[2]
+        # the servo's target without its free-air offset (never integrated here), from one uprighting
+        end, rot = self.servo.upright(scene)
+        hole = self.servo.hole
+        pos = scene.objects["hand"].pos + (hole + np.array([0.0, 0.0, -self.sink]) - end)
+        depth = hole[2] - end[2]
         self.dropped = self.dropped or depth > self.drop
         if self.dropped:            # hold where it is: never pull a peg that went deeper back up
             return scene.objects["hand"].pos.copy(), rot
