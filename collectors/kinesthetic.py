@@ -116,14 +116,17 @@ class KinestheticCoupling:
             self.release()
             return
         self.senses.push(self.snapshot())
-        self.felt_collision.push(float(d.time), self.hand_contact_force(m, d))
-        if (self.felt_collision.get(float(d.time)) > p.collision_detect_n and not self.human.expects_contact):
-            self.human.stop(float(d.time), *world.arm.ee_pose(d))
+        self.felt_collision.push(float(d.time), self.hand_contact(m, d))
+        felt, net = self.felt_collision.get(float(d.time))
+        if felt > p.collision_detect_n and not self.human.expects_contact:
+            # she stops pushing into what the hand met: along the force it meets her hand comes back
+            # to the robot hand, across it she keeps carrying the arm as she did
+            self.human.stop(float(d.time), *world.arm.ee_pose(d), against=-net)
             self._count_stop(1)
         self.load.sense(float(d.time), d)
         self.load.command(float(d.time), np.zeros(3) if self.cmd is None else self.cmd.acc)
         if self.load.unexpected(float(d.time), self.human):
-            self.human.stop(float(d.time), *world.arm.ee_pose(d))
+            self.human.stop(float(d.time), *world.arm.ee_pose(d), against=-self.load.model.residual)
             self._count_stop(0)
         cmd = self.cmd = self.human.tick(float(d.time), DT)
         # -- arm: spring-damper from the operator's hand to the palm (at its centre of mass)
@@ -196,10 +199,11 @@ class KinestheticCoupling:
         m, d = self.world.model, self.world.data
         return self.p.arm_internal_model * (self._inertia(m, d, d.xipos[self.palm]) @ np.asarray(motion6, float))
 
-    def hand_contact_force(self, m, d) -> float:
-        """Total normal contact force on the robot hand from anything else (N): what the teacher
-        feels of a collision through the hand-over-hand grip."""
-        total = 0.0
+    def hand_contact(self, m, d) -> tuple[float, np.ndarray]:
+        """What the teacher feels of a collision through the hand-over-hand grip: the total normal
+        contact force on the robot hand from anything else (N) and the net contact force on it
+        (N, world, (3,); its direction is where the obstacle pushes the hand)."""
+        total, net = 0.0, np.zeros(3)
         hg = self.hand_geom
         for i in range(d.ncon):
             c = d.contact[i]
@@ -207,7 +211,9 @@ class KinestheticCoupling:
             if a != b:
                 mujoco.mj_contactForce(m, d, i, self._f6)
                 total += abs(self._f6[0])
-        return total
+                f = c.frame.reshape(3, 3).T @ self._f6[:3]     # world force of geom1 on geom2
+                net += f if b else -f
+        return total, net
 
     def release(self) -> None:
         d = self.world.data

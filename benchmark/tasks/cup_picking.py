@@ -59,6 +59,7 @@ from .common import GEOM, add_geom, add_marker, add_object, overload_held, overl
 
 #: the index pad meets the cup wall at least this far below the rim (m, skill geometry)
 RIM_CLEAR = 0.009
+GRASP_TOL = 0.003     # m, the seen grasp error she accepts before closing (skill(): the pinch's window)
 
 
 @dataclass
@@ -240,7 +241,13 @@ class CupPicking(Task):
         # finger adds at least its contact threshold to the squeeze.
         force = np.array([0.5, 0.5, 0.0, 0.0, 0.0])
         close = np.array([1.0, 1.0, 0.0, 0.0, 0.0])
+        # How close to the grasp point the hand must come before she closes: the pinch's height
+        # window is about +-5 mm (the opened thumb clears the table by ~5 mm; above, the index pad
+        # nears the rim), so she accepts at most GRASP_TOL of seen error, leaving the rest of the
+        # window to her misjudgement and to the arm settling after she judged it (the generic 6 mm
+        # let the hand close 5-6 mm off: kinesthetic Inspire seeds 5, 6 pinched at the rim and
+        # dropped the cup, seed 12 closed with the thumb on the table and buckled it).
         return pick_place_skill(PickPlacePlan(
             obj="cup", obj_pos=base, grasp=grasp, yaw=0.0, pitch=pitch, place=goal, close=close, force=force,
             contact=contact, close_margin=0.06, close_step=0.0125, approach_back=0.03, lift=0.06, carry_clear=0.05,
-            place_clear=0.01, place_press=0.003, retreat=0.08))
+            place_clear=0.01, place_press=0.003, retreat=0.08, grasp_tol=GRASP_TOL))

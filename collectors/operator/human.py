@@ -187,13 +187,25 @@ class HumanOperator:
             self.held = True
         self.index += 1
 
-    def stop(self, t: float, pos, rot) -> None:
-        """Unexpected resistance felt: stop pushing — the hand stays where the robot hand is — and
-        look again after a visual-correction latency (a new submovement, with new noise)."""
+    def stop(self, t: float, pos, rot, against=None) -> None:
+        """Unexpected resistance felt: stop pushing — the hand stays where the robot hand at ``pos``,
+        ``rot`` is — and look again after a visual-correction latency (a new submovement, with new
+        noise). ``against`` (3,), when given: the direction she was pushing into the resistance (the
+        opposite of the force it puts on the hand). Only her lead along it is taken back; across it
+        her hand stays where it is: coupled to an arm that her hand holds a few millimetres off
+        (overshoot, sag), putting her whole hand on the robot hand's pose would let the arm sink by
+        that offset at every stop (kinesthetic cup, Inspire, seed 12: a collision in ``slide_in``
+        left the hand 5 mm below its target, the pinch went below the cup's waist and buckled it)."""
         if t < self._stop_until:
             return
+        pos = np.asarray(pos, dtype=float)
+        n = None if against is None else np.asarray(against, dtype=float)
+        if n is not None and np.linalg.norm(n) > 0:
+            n = n / np.linalg.norm(n)
+            hp = self.hand_pose(t)[0]
+            pos = hp - max(float((hp - pos) @ n), 0.0) * n
         self.sub = None
-        self.h_pos, self.h_rot = np.asarray(pos, dtype=float).copy(), np.asarray(rot, dtype=float).copy()
+        self.h_pos, self.h_rot = pos.copy(), np.asarray(rot, dtype=float).copy()
         self.next_look = t + 1e-3 * self.p.visual_correction_ms
         self._stop_until = self.next_look
         self.state.stops += 1

@@ -135,6 +135,12 @@ class LoadExpectation:
             return True
         return False
 
+    @property
+    def residual(self) -> np.ndarray:
+        """The felt load (N, world) beyond the expected one when :meth:`check` last answered True
+        (the load she did not predict: its direction is where it pushes her hand)."""
+        return self._ref.copy()
+
     def _expected(self, acc) -> np.ndarray:
         return expected_load(self.mass or 0.0, acc)
 

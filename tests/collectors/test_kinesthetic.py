@@ -18,6 +18,8 @@ from .conftest import H, W
 class ScriptedHand:
     """A stand-in for the operator: a fixed list of submovements and finger closures."""
 
+    expects_contact = True          # a script never stops on a contact
+
     def __init__(self, moves, closure=lambda t: np.zeros(5)):
         self.moves, self.closure = moves, closure
 
@@ -174,3 +176,24 @@ def test_a_held_object_meeting_something_is_felt_as_a_load_change_and_stops_the_
         assert not c.unexpected(0.04, h)
     h.phase, h.held = carry, False
     assert not c.unexpected(0.04, h) and c.stops == 1
+
+
+def test_the_felt_contact_gives_the_direction_the_obstacle_pushes_the_hand():
+    """Pressed down onto the table, the robot hand feels a contact whose net force points up (the
+    direction a stop takes her push back along)."""
+    from benchmark.sim.scene import TABLE_TOP
+
+    def script(w):
+        p0, r0 = w.arm.ee_pose(w.data)
+        p1 = np.array([p0[0], p0[1], TABLE_TOP - 0.03])
+        return ScriptedHand([Submovement(0.0, 0.8, p0, p1, r0, r0, ReachProfile())])
+
+    env, w, cp = _coupled("inspire", script)
+    assert cp.hand_contact(w.model, w.data)[0] == 0.0
+    felt = []
+    for _ in range(12):
+        w.advance()
+        felt.append(cp.hand_contact(w.model, w.data))
+    total, net = max(felt, key=lambda f: f[0])
+    assert total > 1.0
+    assert net[2] > 0.5 * total

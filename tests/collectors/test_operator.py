@@ -428,3 +428,33 @@ def test_a_retry_leaves_her_hand_where_it_is():
     for t in (1.45, 1.6, 2.5):
         assert h.hand_pose(t)[0] == pytest.approx(mid)
     assert np.linalg.norm(mid - [0.45, -0.05, 0.08]) > 0.1
+
+
+def test_a_stop_takes_back_only_her_push_into_what_the_hand_met():
+    """Stopping on an unexpected contact, her hand comes back to the robot hand along the direction
+    she pushed into it and stays where it is across it (she still holds the arm as she did);
+    without a direction the hand goes where the robot hand is; a hand behind the robot hand along
+    the push is not pulled forward; the stop is counted and ends the move."""
+    from types import SimpleNamespace
+
+    from collectors.operator.human import HumanOperator, HumanState
+
+    def operator(hand):
+        h = object.__new__(HumanOperator)
+        h.p, h.state, h.sub, h._stop_until = OperatorParams(), HumanState(), None, -1.0
+        h.senses = SimpleNamespace(loop_delay=0.0)
+        h.h_pos, h.h_rot = np.array(hand, dtype=float), np.eye(3)
+        return h
+
+    robot = np.array([0.50, 0.00, 0.100])
+    hand = [0.503, 0.00, 0.104]            # 3 mm ahead along +x (into the obstacle), 4 mm above
+    h = operator(hand)
+    h.stop(1.0, robot, np.eye(3), against=[1.0, 0.0, 0.0])
+    assert h.hand_pose(1.2)[0] == pytest.approx([0.50, 0.00, 0.104])
+    assert h.state.stops == 1 and h.sub is None and h.next_look > 1.0
+    h = operator(hand)
+    h.stop(1.0, robot, np.eye(3))
+    assert h.hand_pose(1.2)[0] == pytest.approx(robot)
+    h = operator(hand)
+    h.stop(1.0, robot, np.eye(3), against=[-2.0, 0.0, 0.0])      # she was behind it: nothing to take back
+    assert h.hand_pose(1.2)[0] == pytest.approx(hand)
