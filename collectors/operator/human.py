@@ -284,7 +284,7 @@ class HumanOperator:
         # (no wind-up of corrections against a blocked hand)
         if self.coupled:
             ahead = hp - seen.tcp_pos
-            lim = 1e-3 * self.p.max_push_past_mm
+            lim = self._push_limit(ph)
             if np.linalg.norm(ahead) > lim:
                 hp = seen.tcp_pos + ahead * (lim / np.linalg.norm(ahead))
             w = mat_to_rotvec(hr @ np.asarray(seen.tcp_rot).T)
@@ -302,6 +302,17 @@ class HumanOperator:
         self.state.submovements += 1
         self.state.corrective += kind == "corrective"
         self.next_look = self.sub.t_end + self._latency()
+
+    def _push_limit(self, ph: Phase) -> float:
+        """How far (m) her corrections may take her hand ahead of the coupled robot hand: where she
+        pushes a held part in (``Phase.meta["press"]``, not a search) as far as ``press_force_n``
+        takes it through her hand's stiffness, elsewhere ``max_push_past_mm`` (no wind-up against a
+        blocked hand). With the 20 mm (10 N) limit everywhere, a charger whose two prongs take 10 N stopped
+        halfway in (kinesthetic XHand seed 9: 10 mm deep after the insert's 8 s, then dropped)."""
+        lim = 1e-3 * self.p.max_push_past_mm
+        if ph.meta.get("press") and not ph.meta.get("search"):
+            lim = max(lim, self.p.press_force_n / self.p.arm_stiffness_n_per_m)
+        return lim
 
     def _light_press(self, ph: Phase, goal: np.ndarray, tcp: np.ndarray) -> np.ndarray:
         """The goal of a move, except in a phase that feels for an opening (``Phase.meta["search"]``):

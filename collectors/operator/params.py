@@ -141,6 +141,13 @@ class OperatorParams:
                                              "corrections take the operator's hand (her grip and arm stretch at "
                                              "~10 N); beyond it she no longer adds corrections")
     max_push_past_deg: float = _p(10.0, "deg", "[EST] 5-15 deg: the same for orientation")
+    press_force_n: float = _p(20.0, "N", "[EST] 10-40 N: kinesthetic: the most she pushes a held part into "
+                                         "what it is meant to go into (``Phase.meta['press']``, not a search: a "
+                                         "plug into its socket, a peg into its hole): there her hand leads the "
+                                         "blocked robot hand by up to this over ``arm_stiffness_n_per_m`` (40 mm) "
+                                         "instead of ``max_push_past_mm``. Well within what people exert when an "
+                                         "insertion needs it: 94-184 N peak axial force inserting 6-16 mm hoses, "
+                                         "45-93% of their maximum (Ergonomics 57:1416, 2014)")
     search_press_mm: float = _p(1.0, "mm", "[EST] 0.5-3 mm: feeling for an opening with a held part (a peg "
                                            "on the board round its hole, ``Phase.meta['search']``): her hand "
                                            "goes at most this far below the blocked robot hand, a light press "

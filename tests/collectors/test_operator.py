@@ -458,3 +458,21 @@ def test_a_stop_takes_back_only_her_push_into_what_the_hand_met():
     h = operator(hand)
     h.stop(1.0, robot, np.eye(3), against=[-2.0, 0.0, 0.0])      # she was behind it: nothing to take back
     assert h.hand_pose(1.2)[0] == pytest.approx(hand)
+
+
+def test_pushing_a_part_in_she_leads_the_blocked_hand_by_her_press_force():
+    """Her corrections lead a blocked coupled hand by at most max_push_past_mm, except where she
+    pushes a held part in (meta press, not a search): there by press_force_n over her hand's
+    stiffness."""
+    from benchmark.tasks import Phase
+    from collectors.operator.human import HumanOperator
+
+    h = object.__new__(HumanOperator)
+    h.p = OperatorParams()
+    z, eye = np.zeros(3), np.eye(3)
+    free, press = Phase("carry", z, eye), Phase("insert", z, eye, meta={"press": True})
+    search = Phase("seat", z, eye, meta={"press": True, "search": True})
+    assert h._push_limit(free) == pytest.approx(1e-3 * h.p.max_push_past_mm)
+    assert h._push_limit(search) == pytest.approx(1e-3 * h.p.max_push_past_mm)
+    assert h._push_limit(press) == pytest.approx(h.p.press_force_n / h.p.arm_stiffness_n_per_m)
+    assert h._push_limit(press) * h.p.arm_stiffness_n_per_m > 1.5 * 10.0      # more than a charger's 10 N
