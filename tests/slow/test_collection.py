@@ -54,13 +54,7 @@ def _collect(name: str, task: str, preset: str = "default") -> dict:
 
 
 #: bars not met, each with its traced mechanism; strict: the test fails when one starts passing
-KNOWN_SHORT = {
-    "cup_picking": "15/20 (profile collection at 34f6645): 3 dropped, 2 cup_crushed; 20/20 at ecba179, before "
-                   "0795851 (thumb and fingers share the squeeze correction, reaches within her strength); "
-                   "not traced yet",
-    "charger_plugging": "17/20 (profile collection at b54c6af): 2 dropped, 1 misaligned_timeout; the insert times "
-                        "out and the retry, which now keeps the plug in hand, times out again",
-}
+KNOWN_SHORT: dict[str, str] = {}
 
 
 @pytest.mark.slow
@@ -87,13 +81,16 @@ def test_teleop_counts_and_times_are_reported(task):
 #: tasks where the ideal interface stays more than 2/20 below kinesthetic, with the traced
 #: mechanism; strict: the test fails when one starts passing
 IDEAL_SHORT: dict[str, str] = {
-    "cup_picking": "3/10 (profile collection at 34f6645, seeds 0-9; kinesthetic 15/20 on seeds 0-19): crushed or "
-                   "dropped with the glove's closed-loop grip; not traced yet",
+    "cup_picking": "2/10 (profile collection at 4729977, seeds 0-9; kinesthetic 18/20 on seeds 0-19): 8 crushed. "
+                   "Traced (seed 0): the wrist 1-euro filter (the stack's min_cutoff 0.01 Hz) leaves the robot "
+                   "hand creeping at 10-25 mm/s toward her stopped hand; below settle_speed she judges it stopped "
+                   "and corrects, so within the cup's 3 mm grasp tolerance the slide-in oscillates +-6 mm for 8 s "
+                   "and closes with the thumb on the table",
     "cap_twisting": "1/10 vs kinesthetic 20/20 (34f6645): the bottle is pushed from its holder (holder contact "
                     "60-170 N at 60d2131) while the position-controlled arm imposes the operator's arc on a cap "
                     "fixed by its thread; the teacher's arm yields through the spring coupling, the glove renders "
                     "no arm force",
-    "charger_plugging": "1/10 vs kinesthetic 17/20 (b54c6af): not traced beyond seed 2 at 60d2131 (the lift from "
+    "charger_plugging": "1/10 vs kinesthetic 18/20 (0f251c1): not traced beyond seed 2 at 60d2131 (the lift from "
                         "the dock stalls, then the plug slips in carry)",
 }
 
