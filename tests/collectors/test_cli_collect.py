@@ -30,6 +30,20 @@ def test_collect_appends_resumes_and_summarises(tmp_path, capsys):
     assert len(store) == 3 and [m["seed"] for m in store.metas()] == [0, 1, 2]
     # the cost per success sums every stored attempt's CPU seconds, resumed ones included
     assert s["cpu_s_per_success"] == sum(m["cpu_s"] for m in store.metas()) / 3 > 0
+    assert s["phase_timeouts_per_success"] is None         # the oracle logs no operator phases
+
+
+def test_phase_timeouts_count_the_phases_that_ended_on_their_timeout():
+    from benchmark.app.cli.collect import phase_timeouts, summarise
+
+    log = [["approach", 0.1, 2.0, "done"], ["lift", 2.0, 10.0, "timeout"], ["carry", 10.0, 18.0, "timeout"],
+           ["lower", 18.0, None, ""]]
+    assert phase_timeouts({"collector_info": {"phase_log": log}}) == 2
+    assert phase_timeouts({"collector_info": {}}) is None and phase_timeouts({}) is None
+    rows = [{"success": True, "failure_reason": "", "duration_s": 9.0, "cpu_s": 1.0, "phase_timeouts": 2},
+            {"success": True, "failure_reason": "", "duration_s": 7.0, "cpu_s": 1.0, "phase_timeouts": 0},
+            {"success": False, "failure_reason": "dropped", "duration_s": 5.0, "cpu_s": 1.0, "phase_timeouts": 5}]
+    assert summarise(rows)["phase_timeouts_per_success"] == 1.0     # over the successes only
 
 
 def test_collect_operator_overrides(tmp_path, capsys):

@@ -66,6 +66,14 @@ def test_kinesthetic_collects_at_least_18_of_20(task):
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("task", [t for t in PAPER if t in TASKS])
+def test_successful_kinesthetic_demos_end_at_most_one_phase_on_its_timeout_on_average(task):
+    """Kinesthetic time is set by the operator, not by phase timeouts (0.0-0.22 per demo at 0f251c1)."""
+    res = _collect("kinesthetic", task)
+    assert res["phase_timeouts_per_success"] is not None and res["phase_timeouts_per_success"] <= 1.0, res
+
+
+@pytest.mark.slow
 @pytest.mark.skipif("teleop" not in COLLECTORS, reason="teleop collector unavailable")
 @pytest.mark.parametrize("task", [t for t in PAPER if t in TASKS])
 def test_teleop_counts_and_times_are_reported(task):

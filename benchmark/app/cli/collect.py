@@ -39,7 +39,7 @@ def collect_seeds(collector, task: str, hand: str, seeds, out, height: int = 96,
     """Collect one attempt per seed into the store at ``out`` (created if missing), skipping seeds
     already recorded there with the same collector, task, hand and operator parameters. Returns one
     row per seed: seed, success, failure_reason, duration_s, cpu_s (None where the stored attempt
-    has none), resumed."""
+    has none), phase_timeouts (:func:`phase_timeouts`), resumed."""
     from tqdm import tqdm
 
     from benchmark.dataset import EpisodeStore
@@ -68,7 +68,13 @@ def collect_seeds(collector, task: str, hand: str, seeds, out, height: int = 96,
     return [{"seed": int(s), "success": bool(have[int(s)]["success"]),
              "failure_reason": have[int(s)].get("failure_reason") or "",
              "duration_s": float(have[int(s)]["duration_s"]), "cpu_s": have[int(s)].get("cpu_s"),
-             "resumed": int(s) not in todo_set} for s in seeds]
+             "phase_timeouts": phase_timeouts(have[int(s)]), "resumed": int(s) not in todo_set} for s in seeds]
+
+
+def phase_timeouts(meta: dict) -> int | None:
+    """How many of an attempt's skill phases ended on their timeout (None: the collector logs no phases)."""
+    log = (meta.get("collector_info") or {}).get("phase_log")
+    return None if log is None else sum(p[3] == "timeout" for p in log)
 
 
 def summarise(rows: list[dict]) -> dict:
@@ -76,7 +82,10 @@ def summarise(rows: list[dict]) -> dict:
 
     ok = [r["duration_s"] for r in rows if r["success"]]
     cpu = [r.get("cpu_s") for r in rows]
+    timeouts = [r.get("phase_timeouts") for r in rows if r["success"]]
     return {"attempts": len(rows), "successes": len(ok),
+            # phases that ended on their timeout, per successful demo (None: no phase log)
+            "phase_timeouts_per_success": float(np.mean(timeouts)) if ok and None not in timeouts else None,
             # the compute cost of the demos: every attempt's CPU seconds, failed ones included
             "cpu_s_per_success": float(sum(cpu) / len(ok)) if ok and None not in cpu else None,
             "failures": dict(Counter(r["failure_reason"] for r in rows if not r["success"])),
