@@ -27,29 +27,29 @@ CPU_S_PER_SUCCESS = 15 * 60 / 100
 
 #: task -> the measured count below 18/20 and its traced mechanism (docs/results_demos.md)
 SHORT: dict[str, str] = {
-    "cap_twisting": "17/20 (2 bottle_dropped, 1 gave_up). Traced at 2a924ca (15/20): a bottle jammed tilted in its "
-                    "holder is pulled out, or the open fingers catch the cap and the neck turning back (back-phase "
-                    "contact stops) until the give-up time. Each 100 deg wrist turn turns the cap 34-46 deg: the "
-                    "pads creep round it (MuJoCo's soft friction; with noslip_iterations 10: 58-76 deg)",
-    "peg_insertion": "12/20 (6 gave_up, 2 peg_dropped; 6/20 before the seat's search, 0/20 before reaches were "
-                     "planned within her strength). Traced at eac531d: the peg, pinched by the thumb and index "
-                     "pads only (the middle finger on its side), swings about the pinch axis in lift and carry "
-                     "(seed 5 peg 1: 34 deg), slips out, and the regrasp of the fallen peg times out",
-    "charger_plugging": "15/20 (3 misaligned_timeout, 2 dropped). Traced at eac531d: the insert times out (the "
-                        "10 N push slides the plug up to 24 mm in the pinch instead of into the slots); the retry "
-                        "now keeps the plug and tries again, and times out again. At 2a924ca: align ends on the seen "
-                        "error with the blades 2.3 mm off across their 1.5 mm thickness (0.6 mm clearance)",
+    "peg_insertion": "10/20 (5 gave_up, 5 peg_dropped; 12/20 at 0c7a953, 6/20 before the seat's search, 0/20 "
+                     "before reaches were planned within her strength). Traced at eac531d: the peg, pinched by the "
+                     "thumb and index pads only (the middle finger on its side), swings about the pinch axis in lift "
+                     "and carry (seed 5 peg 1: 34 deg), slips out, and the regrasp of the fallen peg times out; at "
+                     "4729977 the same slips (every failure retries 'slipped'), on other seeds (3, 6, 12 lost, 16 "
+                     "won: the stops' timing moves each attempt)",
+    "charger_plugging": "16/20 (3 dropped, 1 misaligned_timeout). Traced at 0f251c1: with the 20 N press seed 9 "
+                        "goes in; seed 18's seat ends with the prongs on the face (depth 0 through the insert), "
+                        "and pushing harder slides the plug 8 mm in the pinch; the retries time out again and the "
+                        "plug is dropped. At 2a924ca: align ends on the seen error with the blades 2.3 mm off "
+                        "across their 1.5 mm thickness (0.6 mm clearance)",
     "syringe_pressing": "17/20 (1 dropped, 1 barrel_slipped, 1 knocked_off). Traced at 2a924ca (seed 11): the "
                         "fingers, pre-shaped ahead of the open thumb, meet the barrel first and shove the 18 g "
                         "syringe along its rails before the thumb catches it",
 }
-#: task -> the measured cost above the budget (profile demos, docs/results_demos.md; that run shared the
-#: two cores with other jobs for part of its 28 min, so its CPU figures are high: nut 13.2 there, 7.9 alone)
+#: task -> the measured cost above the budget (profile demos, docs/results_demos.md; its runs shared the
+#: two cores with other jobs, so their CPU figures are high: nut 13.2 there, 7.9 alone)
 SLOW: dict[str, str] = {
-    "cap_twisting": "42.9 CPU-s per success (28.3 in a run alone): 17 of 20 succeed, a 91 s demo (median) of "
-                    "~20 twist cycles",
-    "peg_insertion": "47.3 CPU-s per success: 12 of 20 succeed, failed attempts run to the give-up time",
-    "charger_plugging": "11.7 CPU-s per success: 15 of 20 succeed, failed attempts retry the insert",
+    "cap_twisting": "25.9 CPU-s per success (profile demos at 4729977, cores shared): 18 of 20 succeed, an 89 s "
+                    "demo (median) of ~20 twist cycles",
+    "peg_insertion": "53.5 CPU-s per success: 10 of 20 succeed, failed attempts run to the give-up time",
+    "charger_plugging": "9.6 CPU-s per success (0f251c1, cores shared): 16 of 20 succeed, failed attempts retry "
+                        "the insert",
 }
 
 
