@@ -90,6 +90,11 @@ class FeltLoad:
         """Operator side, every tick: her planned hand acceleration (m/s^2, world) at her time ``t``."""
         self.acc.push(float(t), np.asarray(acc, dtype=float))
 
+    @property
+    def residual(self) -> np.ndarray:
+        """The unexpected part of the load (N, world) when :meth:`unexpected` last answered True."""
+        return self.model.residual
+
     def unexpected(self, t: float, human) -> bool:
         """At the operator's time ``t``: the load felt (averaged over ``contact_integration_ms``)
         departs by more than ``collision_detect_n`` from the one she predicts. Phases that work the

@@ -126,7 +126,7 @@ class KinestheticCoupling:
         self.load.sense(float(d.time), d)
         self.load.command(float(d.time), np.zeros(3) if self.cmd is None else self.cmd.acc)
         if self.load.unexpected(float(d.time), self.human):
-            self.human.stop(float(d.time), *world.arm.ee_pose(d), against=-self.load.model.residual)
+            self.human.stop(float(d.time), *world.arm.ee_pose(d), against=-self.load.residual)
             self._count_stop(0)
         cmd = self.cmd = self.human.tick(float(d.time), DT)
         # -- arm: spring-damper from the operator's hand to the palm (at its centre of mass)

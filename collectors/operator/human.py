@@ -195,7 +195,7 @@ class HumanOperator:
         her hand stays where it is: coupled to an arm that her hand holds a few millimetres off
         (overshoot, sag), putting her whole hand on the robot hand's pose would let the arm sink by
         that offset at every stop (kinesthetic cup, Inspire, seed 12: a collision in ``slide_in``
-        left the hand 5 mm below its target, the pinch went below the cup's waist and buckled it)."""
+        left the hand 5 mm below its target; the thumb dragged on the table and the cup buckled)."""
         if t < self._stop_until:
             return
         pos = np.asarray(pos, dtype=float)
@@ -307,8 +307,9 @@ class HumanOperator:
         """How far (m) her corrections may take her hand ahead of the coupled robot hand: where she
         pushes a held part in (``Phase.meta["press"]``, not a search) as far as ``press_force_n``
         takes it through her hand's stiffness, elsewhere ``max_push_past_mm`` (no wind-up against a
-        blocked hand). With the 20 mm (10 N) limit everywhere, a charger whose two prongs take 10 N stopped
-        halfway in (kinesthetic XHand seed 9: 10 mm deep after the insert's 8 s, then dropped)."""
+        blocked hand). With the 20 mm (10 N) limit everywhere, a charger whose two prongs take
+        10 N stopped halfway in (kinesthetic XHand seed 9: 10 mm deep after the insert's 8 s, then
+        dropped)."""
         lim = 1e-3 * self.p.max_push_past_mm
         if ph.meta.get("press") and not ph.meta.get("search"):
             lim = max(lim, self.p.press_force_n / self.p.arm_stiffness_n_per_m)
