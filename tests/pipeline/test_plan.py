@@ -103,6 +103,17 @@ def test_the_demos_profile_collects_kinesthetic_xhand_on_the_nine_tasks_only():
         assert seeds == list(range(20))
 
 
+def test_the_demos_unseen_profile_collects_the_demos_attempts_on_seeds_no_mechanism_was_traced_on():
+    demos = [j for j in build_plan(get_profile("demos")).jobs if j.kind == "collect"]
+    unseen = [j for j in build_plan(get_profile("demos_unseen")).jobs if j.kind == "collect"]
+    assert {j.params["task"] for j in unseen} == set(NINE_TASKS)
+    assert {(j.params["hand"], j.params["collector"]) for j in unseen} == {("xhand", "kinesthetic")}
+    for task in NINE_TASKS:
+        seeds = sorted(s for j in unseen if j.params["task"] == task for s in j.params["seeds"])
+        assert seeds == list(range(40_000, 40_020))
+    assert not {j.key for j in unseen} & {j.key for j in demos}
+
+
 def test_the_demos_inspire_profile_collects_kinesthetic_inspire_on_the_four_tasks_beyond_the_collection_five():
     from benchmark.app.pipeline.profiles import COLLECTION_TASKS
 

@@ -11,7 +11,8 @@ def add_arguments(p) -> None:
     # the names are typed, not read from the registry: importing it loads torch, 10x the CLI's
     # start-up (test_bench_help_names_every_registered_profile keeps the list whole)
     p.add_argument("--profile", default="quick", help="profile (benchmark/app/pipeline/profiles.py): smoke, quick, "
-                                                      "collection, demos, demos_inspire, state, paper (default quick)")
+                                                      "collection, demos, demos_unseen, demos_inspire, state, paper "
+                                                      "(default quick)")
     p.add_argument("--out", help="run directory (default runs/<profile>)")
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: number of cores)")
     p.add_argument("--executor", default="local", help="local (default) or ray")

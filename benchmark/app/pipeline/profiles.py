@@ -8,7 +8,9 @@
   on all five tasks (seeds 0-9) (``kinedex-bench bench --profile collection``; ``results-doc`` fills
   ``docs/results_collection.md`` from it). No policy is trained.
 * ``demos`` — kinesthetic XHand attempts on all nine tasks (seeds 0-19, 48x64): what the policy
-  study's demonstrations succeed and cost (``docs/results_demos.md``).
+  study's demonstrations succeed and cost (``docs/results_demos.md``); ``demos_unseen`` the same on
+  seeds 40000-40019, which no mechanism was traced on; ``demos_inspire`` the Inspire on the four
+  tasks beyond the collection five.
 * ``state`` — the state-mode self-check: policies on privileged state from oracle demos.
 * ``paper`` — the paper's counts: 20 collection attempts, ~100 demos per task (150 for toothpaste
   and syringe), 500 epochs, 20 evaluation trials, 240x320 frames, ResNet-18 encoders; for a GPU
@@ -148,6 +150,10 @@ PROFILES.register("demos", Profile(
 PROFILES.register("demos_inspire", PROFILES.get("demos").replace(name="demos_inspire",
                                                                  collection_tasks=BEYOND_COLLECTION,
                                                                  collection_hand="inspire"))
+
+# demos_unseen: the demos profile on seeds 40000-40019, which no skill or operator mechanism was
+# traced on (issue 16's second bar: >= 16/20 on unseen seeds)
+PROFILES.register("demos_unseen", PROFILES.get("demos").replace(name="demos_unseen", collect_seed0=40_000))
 
 # state: the state-mode self-check alone (issue 17's first milestone), as policy-check measures it
 # (docs/policy_check.md): bottle, cup and egg picking from 100 oracle attempts each with DART noise,
