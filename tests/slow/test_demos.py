@@ -1,10 +1,12 @@
 """Slow check (not run by ``make test``; ~20 CPU-minutes): the policy study's demonstrations
 (issue 16). Kinesthetic teaching with the XHand succeeds on at least 18 of 20 attempts (seeds
-0-19, 48x64) on each of the nine tasks, and 100 successful demonstrations of a task cost at most
-15 CPU-minutes (9 CPU-s per success, every attempt's cost, failed ones too).
+0-19, 48x64) on each of the nine tasks and on at least 16 of 20 on seeds 40000-40019, which no
+mechanism was traced on; and 100 successful demonstrations of a task cost at most 15 CPU-minutes
+(9 CPU-s per success, every attempt's cost, failed ones too).
 
 The same counts and costs come from ``kinedex-bench bench --profile demos``
-(``docs/results_demos.md``, the collection table's "CPU s/demo"). Tasks whose measured run misses
+(``docs/results_demos.md``, the collection table's "CPU s/demo") and ``--profile demos_unseen``
+(``docs/results_demos_unseen.md``). Tasks whose measured run misses
 a bar are strict xfails that carry the measurement and its traced mechanism, so the marker must
 go the day the task meets it.
 
@@ -22,7 +24,7 @@ from collectors import make_collector
 pytestmark = pytest.mark.slow
 
 PROFILE = get_profile("demos")
-SEEDS = range(PROFILE.collect_seed0, PROFILE.collect_seed0 + PROFILE.collection_attempts)
+UNSEEN = get_profile("demos_unseen")         # the same attempts on seeds 40000-40019
 CPU_S_PER_SUCCESS = 15 * 60 / 100
 
 #: task -> the measured count below 18/20 and its traced mechanism (docs/results_demos.md)
@@ -43,22 +45,22 @@ SHORT: dict[str, str] = {
                         "syringe along its rails before the thumb catches it",
 }
 #: task -> the measured cost above the budget (profile demos, docs/results_demos.md; its runs shared the
-#: two cores with other jobs, so their CPU figures are high: nut 13.2 there, 7.9 alone)
+#: two cores with other jobs, so their CPU figures are high: nut 13.2 there, 7.9 alone; charger 9.6
+#: there, 8.8 alone at 0f251c1, within the budget)
 SLOW: dict[str, str] = {
     "cap_twisting": "25.9 CPU-s per success (profile demos at 4729977, cores shared): 18 of 20 succeed, an 89 s "
                     "demo (median) of ~20 twist cycles",
     "peg_insertion": "53.5 CPU-s per success: 10 of 20 succeed, failed attempts run to the give-up time",
-    "charger_plugging": "9.6 CPU-s per success (0f251c1, cores shared): 16 of 20 succeed, failed attempts retry "
-                        "the insert",
 }
 
 
 @cache
-def _collect(task: str, tmp: str) -> dict:
-    rows = collect_seeds(make_collector("kinesthetic"), task, PROFILE.collection_hand, SEEDS, f"{tmp}/{task}",
-                         PROFILE.height, PROFILE.width)
+def _collect(task: str, tmp: str, seed0: int = PROFILE.collect_seed0) -> dict:
+    seeds = range(seed0, seed0 + PROFILE.collection_attempts)
+    rows = collect_seeds(make_collector("kinesthetic"), task, PROFILE.collection_hand, seeds,
+                         f"{tmp}/{task}_{seed0}", PROFILE.height, PROFILE.width)
     res = summarise(rows)
-    print(f"\nkinesthetic {task}/{PROFILE.collection_hand}: {res['successes']}/{res['attempts']}, "
+    print(f"\nkinesthetic {task}/{PROFILE.collection_hand}, seeds {seed0}+: {res['successes']}/{res['attempts']}, "
           f"failures {res['failures']}, {res['cpu_s_per_success']} CPU-s per success")
     return res
 
@@ -84,3 +86,17 @@ def test_kinesthetic_xhand_collects_at_least_18_of_20(task, tmp):
 def test_100_demos_cost_at_most_15_cpu_minutes(task, tmp):
     res = _collect(task, tmp)
     assert res["cpu_s_per_success"] is not None and res["cpu_s_per_success"] <= CPU_S_PER_SUCCESS, res
+
+
+#: task -> the measured count below 16/20 on the unseen seeds and its mechanism (docs/results_demos_unseen.md)
+UNSEEN_SHORT: dict[str, str] = {
+    "peg_insertion": "13/20 on seeds 40000-40019 (3 gave_up, 4 peg_dropped; profile demos_unseen at dbd6512): "
+                     "the swinging two-pad pinch, as on seeds 0-19",
+}
+
+
+@pytest.mark.parametrize("task", _marked(UNSEEN_SHORT))
+def test_kinesthetic_xhand_collects_at_least_16_of_20_on_unseen_seeds(task, tmp):
+    res = _collect(task, tmp, UNSEEN.collect_seed0)
+    assert not {"", "unknown"} & set(res["failures"]), "every failure carries its reason"
+    assert res["successes"] >= 16, res
