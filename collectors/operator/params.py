@@ -144,7 +144,7 @@ class OperatorParams:
     press_force_n: float = _p(20.0, "N", "[EST] 10-40 N: kinesthetic: the most she pushes a held part into "
                                          "what it is meant to go into (``Phase.meta['press']``, not a search: a "
                                          "plug into its socket, a peg into its hole): there her hand leads the "
-                                         "blocked robot hand by up to this over ``arm_stiffness_n_per_m`` (40 mm) "
+                                         "blocked robot hand by up to this over ``arm_stiffness_n_per_m`` "
                                          "instead of ``max_push_past_mm``. Well within what people exert when an "
                                          "insertion needs it: 94-184 N peak axial force inserting 6-16 mm hoses, "
                                          "45-93% of their maximum (Ergonomics 57:1416, 2014)")
