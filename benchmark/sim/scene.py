@@ -28,15 +28,44 @@ TABLE_TOP = 0.0
 ARM_KP = (2000.0, 2000.0, 1500.0, 1500.0, 600.0, 400.0, 200.0)
 ARM_DAMPRATIO = 1.0
 HAND_KV_RATIO = 0.03      # finger servo damping (N m s / rad) per unit stiffness
+PAD_FRICTION = (1.0, 0.02, 0.0001)   # fingertip pads: sliding, torsional (m), rolling (m)
+PAD_CONDIM = 4                       # with torsional friction: a pinched part resists turning
+PAD_SOLREF = (0.004, 1.0)            # stiff silicone skin: ~1 mm indentation at grasp forces
+NOSLIP_HOLDS = 5                     # no-slip iterations that hold a pinch (SceneConfig)
 FRONT_EYE, FRONT_TARGET = (1.35, 0.0, 0.80), (0.50, 0.0, 0.25)
 
 
 @dataclass
 class SceneConfig:
+    """``noslip_iterations``: MuJoCo's no-slip post-solve on the friction dimensions (0: off, the
+    default; ``NOSLIP_HOLDS`` iterations hold dry friction). MuJoCo's contacts are soft: with the
+    main solver alone a friction force below its limit still lets the surfaces creep, at a speed
+    proportional to the load (a peg pinched by two pads under a twentieth of their torsional
+    friction turns 0.36 deg in 2 s, with 5 no-slip iterations 0.008 deg,
+    ``tests/benchmark/test_friction.py``). In peg_insertion (XHand) the creep turned a peg 40 deg
+    against three pads in a 2.7 s lift and carry (seed 1, peg 1; 4 deg with the post-solve), and it
+    slid out in the seat. The post-solve is off by default because every outcome in docs/ was
+    measured without it, it costs ~40 % more per physics step (peg scene, 103 vs 143 us), and
+    released pegs then wedge in their holes where the creep let them settle (XHand peg seeds 0-9,
+    with the relaxed release: 8/10 with it and 7/10 without; 8 vs 1 ``not_done`` retries, 1 vs 3
+    ``slipped``).
+    """
+
     timestep: float = 0.002
     table_friction: float = 0.8
     pad_friction: float = 1.0
+    noslip_iterations: int = 0
     hooks: list[Callable[[mujoco.MjSpec, HandSpec], None]] = field(default_factory=list)
+
+
+def set_solver(opt, cfg: SceneConfig) -> None:
+    """The solver options every scene uses (``spec.option`` or ``model.opt``)."""
+    opt.timestep = cfg.timestep
+    opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    opt.impratio = 10.0
+    opt.iterations = 50
+    opt.noslip_iterations = cfg.noslip_iterations
 
 
 def _color(spec_geom, rgba):
@@ -50,12 +79,7 @@ def build_spec(hand: HandSpec, task=None, cfg: SceneConfig | None = None) -> muj
     # the URDF asks MuJoCo to discard visual-only geoms; scene markers and the operator's bodies
     # are visual-only by design, so keep them (the URDF itself has no visual elements)
     spec.compiler.discardvisual = False
-    opt = spec.option
-    opt.timestep = cfg.timestep
-    opt.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
-    opt.impratio = 10.0
-    opt.iterations = 50
+    set_solver(spec.option, cfg)
     spec.visual.global_.offwidth = 640
     spec.visual.global_.offheight = 480
     spec.visual.quality.shadowsize = 0
@@ -144,10 +168,8 @@ def _robot(spec: mujoco.MjSpec, hand: HandSpec) -> None:
         pad = body.add_geom(name=f"pad_{finger}", type=mujoco.mjtGeom.mjGEOM_BOX, size=[hx, hy, hz],
                             pos=list(off), quat=quat, rgba=[0.1, 0.1, 0.12, 1])
         pad.contype, pad.conaffinity = ROBOT_CONTYPE, ROBOT_CONAFF
-        pad.friction = [1.0, 0.02, 0.0001]
-        pad.condim = 4
-        pad.priority = 1
-        pad.solref = [0.004, 1.0]     # stiff silicone skin: ~1 mm indentation at grasp forces
+        pad.friction, pad.condim, pad.priority = list(PAD_FRICTION), PAD_CONDIM, 1
+        pad.solref = list(PAD_SOLREF)
         body.add_site(name=f"pad_{finger}", pos=list(np.asarray(off) + hx * normal), quat=quat, size=[0.002, 0, 0])
         add_contact_sensor(spec, f"contact_{finger}", f"pad_{finger}", obj_kind="geom", num=SLOTS,
                            reduce=REDUCE_MAXFORCE, data=FOUND | FORCE | POS | NORMAL | TANGENT)

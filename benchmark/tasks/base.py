@@ -139,7 +139,9 @@ class Phase:
     expected, without the pressing grip. ``meta["search"]`` marks a phase that feels for an opening
     with the held part (a peg on the board round its hole): the operator presses only lightly
     (``OperatorParams.search_press_mm``). ``meta["touch"]`` marks a phase whose fingers close onto
-    the object to be grasped: their contact with it is meant.
+    the object to be grasped: their contact with it is meant. ``meta["relax"]`` marks a phase that
+    lets go of the part without opening every finger (a thumb kept closed while the fingers open):
+    a finger that squeezed the part eases back to where it touched it and pushes no more.
     """
 
     name: str

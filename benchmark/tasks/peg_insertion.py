@@ -217,7 +217,7 @@ class PegInsertion(Task):
                 # out while its target is not reached)
                 Phase(f"release{k}", *nominal, closure=thumb_only, tol=0.01, timeout_s=1.5,
                       update=lambda s: (s.objects["hand"].pos, s.objects["hand"].mat),
-                      done=lambda pc, f=done_k: f(pc.scene) or pc.phase_time > 1.0),
+                      done=lambda pc, f=done_k: f(pc.scene) or pc.phase_time > 1.0, meta={"relax": True}),
                 Phase(f"retreat{k}", np.array([*hole[:2], carry_z]), rot, closure=thumb_only, speed=0.2, tol=0.015),
             ]
         return Skill(phases)

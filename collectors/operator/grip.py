@@ -233,6 +233,11 @@ class ClosedLoopGrip:
     def settled(self) -> np.ndarray:
         return self._settled.copy()
 
+    def touch_closure(self) -> np.ndarray:
+        """(5,) the closure at which each finger touching the part now first felt it (NaN for a
+        finger not touching): where it stops pressing (:func:`relaxed`)."""
+        return np.where(self._contact, self._c_on, np.nan)
+
     def tighten(self) -> None:
         """A slip seen: raise the held grip by the safety margin (a slip-triggered increase)."""
         self._f_hold = np.maximum(self._f_hold, self.force_target) * self.p.grip_safety_margin
@@ -263,6 +268,7 @@ class OpenLoopGrip:
         self._stage = ["idle"] * 5       # idle | closing | reacting | squeezing | waiting | holding | opening
         self._t_mark = np.zeros(5)
         self._squeezed = np.zeros(5, dtype=bool)
+        self._c_touch = np.zeros(5)       # the closure where each squeezed finger was seen to touch
         self._settled = np.ones(5, dtype=bool)
 
     def reset(self, c0=None) -> None:
@@ -314,6 +320,7 @@ class OpenLoopGrip:
                         # from where it touches, without waiting to see the contact again
                         if grip[i] > 0:
                             self._squeezed[i] = True
+                            self._c_touch[i] = self.c[i]
                             self._stage[i] = "squeezing"
                             self._move(i, t, min(self.c[i] + self.overgrip_closure(grip)[i], self.c_max),
                                        p.squeeze_time_s)
@@ -334,6 +341,7 @@ class OpenLoopGrip:
             elif st == "reacting" and t >= self._t_mark[i]:
                 self.c[i] = self._pos(i, t)
                 self._squeezed[i] = True
+                self._c_touch[i] = self.c[i]
                 if grip[i] > 0:
                     self._stage[i] = "squeezing"
                     self._move(i, t, min(self.c[i] + self.overgrip_closure(grip)[i], self.c_max), p.squeeze_time_s)
@@ -352,6 +360,11 @@ class OpenLoopGrip:
 
     def settled(self) -> np.ndarray:
         return self._settled.copy()
+
+    def touch_closure(self) -> np.ndarray:
+        """(5,) the closure at which each squeezing finger was seen to touch the part (NaN for
+        one that squeezes nothing): where it stops pressing (:func:`relaxed`)."""
+        return np.where(self._squeezed, self._c_touch, np.nan)
 
     def tighten(self) -> None:
         """A slip seen: squeeze the gripping fingers once more by the open-loop squeeze."""

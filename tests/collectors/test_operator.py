@@ -476,3 +476,25 @@ def test_pushing_a_part_in_she_leads_the_blocked_hand_by_her_press_force():
     assert h._push_limit(search) == pytest.approx(1e-3 * h.p.max_push_past_mm)
     assert h._push_limit(press) == pytest.approx(h.p.press_force_n / h.p.arm_stiffness_n_per_m)
     assert h._push_limit(press) * h.p.arm_stiffness_n_per_m > 1.5 * 10.0      # more than a charger's 10 N
+
+
+def test_both_grips_know_where_a_squeezing_finger_touched_the_part():
+    """``touch_closure``: what a ``meta["relax"]`` phase eases a squeezing finger back to (it stays
+    on the part without pushing it); NaN for a finger that squeezes nothing."""
+    p = OperatorParams()
+    obj = _Spring(c0=0.5, k=15.0)
+    target, force = np.array([1, 1, 0, 0, 0.0]), np.array([3.0, 1.5, 0, 0, 0])
+    closed, open_ = ClosedLoopGrip(p), OpenLoopGrip(p, tip_travel=np.full(5, 0.06), loop_delay=0.2, c_max=3.0)
+    felt, seen = DelayBuffer(1e-3 * p.reflex_latency_ms), DelayBuffer(0.1)
+    c1 = c2 = np.zeros(5)
+    for k in range(400):
+        t = 0.01 * k
+        felt.push(t, obj.force(c1))
+        seen.push(t, obj.force(c2))
+        c1 = closed.step(t, 0.01, target, force, felt.get(t), np.zeros(5))
+        c2 = open_.step(t, 0.01, target, force, seen.get(t))
+    for grip, c in ((closed, c1), (open_, c2)):
+        touch = grip.touch_closure()
+        assert np.all(touch[:2] >= 0.5 - 0.03)             # at (or, seen late, past) the contact
+        assert np.all(touch[:2] < c[:2] - 0.05)            # ... short of the squeezed closure
+        assert np.all(np.isnan(touch[2:]))
