@@ -29,12 +29,12 @@ CPU_S_PER_SUCCESS = 15 * 60 / 100
 
 #: task -> the measured count below 18/20 and its traced mechanism (docs/results_demos.md)
 SHORT: dict[str, str] = {
-    "peg_insertion": "10/20 (5 gave_up, 5 peg_dropped; 12/20 at 0c7a953, 6/20 before the seat's search, 0/20 "
-                     "before reaches were planned within her strength). Traced at eac531d: the peg, pinched by the "
-                     "thumb and index pads only (the middle finger on its side), swings about the pinch axis in lift "
-                     "and carry (seed 5 peg 1: 34 deg), slips out, and the regrasp of the fallen peg times out; at "
-                     "4729977 the same slips (every failure retries 'slipped'), on other seeds (3, 6, 12 lost, 16 "
-                     "won: the stops' timing moves each attempt)",
+    "peg_insertion": "14/20 (3 gave_up, 3 peg_dropped; 10/20 at 4729977 before the release relaxed the thumb, "
+                     "6/20 before the seat's search). Every failure retries 'slipped'. Traced at a913d46 (seeds 1, "
+                     "5, 8, 15): the three pads pinch the peg; it turns against them in lift and carry, by up to "
+                     "40 deg in 2.7 s under a tenth of their torsional friction (MuJoCo's soft-friction creep: 4 "
+                     "deg with SceneConfig.noslip_iterations=5). The middle pad loses the peg, its link pushes on, "
+                     "and the peg squirts out between thumb and index",
     "charger_plugging": "16/20 (3 dropped, 1 misaligned_timeout). Traced at 0f251c1: with the 20 N press seed 9 "
                         "goes in; seed 18's seat ends with the prongs on the face (depth 0 through the insert), "
                         "and pushing harder slides the plug 8 mm in the pinch; the retries time out again and the "
@@ -50,7 +50,8 @@ SHORT: dict[str, str] = {
 SLOW: dict[str, str] = {
     "cap_twisting": "25.9 CPU-s per success (profile demos at 4729977, cores shared): 18 of 20 succeed, an 89 s "
                     "demo (median) of ~20 twist cycles",
-    "peg_insertion": "53.5 CPU-s per success: 10 of 20 succeed, failed attempts run to the give-up time",
+    "peg_insertion": "41.0 CPU-s per success (profile demos at a913d46, cores shared): 14 of 20 succeed, "
+                     "a 58 s demo (median) of four pegs; failed attempts run to the give-up time",
 }
 
 
@@ -90,8 +91,8 @@ def test_100_demos_cost_at_most_15_cpu_minutes(task, tmp):
 
 #: task -> the measured count below 16/20 on the unseen seeds and its mechanism (docs/results_demos_unseen.md)
 UNSEEN_SHORT: dict[str, str] = {
-    "peg_insertion": "13/20 on seeds 40000-40019 (3 gave_up, 4 peg_dropped; profile demos_unseen at dbd6512): "
-                     "the swinging two-pad pinch, as on seeds 0-19",
+    "peg_insertion": "11/20 on seeds 40000-40019 (3 gave_up, 6 peg_dropped; profile demos_unseen at a913d46; "
+                     "13/20 at dbd6512): every failure retries 'slipped', the creeping pinch as on seeds 0-19",
 }
 
 
