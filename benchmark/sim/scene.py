@@ -28,7 +28,7 @@ TABLE_TOP = 0.0
 ARM_KP = (2000.0, 2000.0, 1500.0, 1500.0, 600.0, 400.0, 200.0)
 ARM_DAMPRATIO = 1.0
 HAND_KV_RATIO = 0.03      # finger servo damping (N m s / rad) per unit stiffness
-PAD_FRICTION = (1.0, 0.02, 0.0001)   # fingertip pads: sliding, torsional (m), rolling (m)
+PAD_FRICTION = (1.0, 0.02, 0.0001)   # fingertip pads: sliding (SceneConfig.pad_friction), torsional (m), rolling (m)
 PAD_CONDIM = 4                       # with torsional friction: a pinched part resists turning
 PAD_SOLREF = (0.004, 1.0)            # stiff silicone skin: ~1 mm indentation at grasp forces
 NOSLIP_HOLDS = 5                     # no-slip iterations that hold a pinch (SceneConfig)
@@ -88,7 +88,7 @@ def build_spec(hand: HandSpec, task=None, cfg: SceneConfig | None = None) -> muj
     spec.stat.center = [0.45, 0, 0.2]
     spec.stat.extent = 1.0
 
-    _robot(spec, hand)
+    _robot(spec, hand, cfg.pad_friction)
     _world(spec, cfg)
     if task is not None:
         task.build(spec, hand)
@@ -113,7 +113,7 @@ def _world(spec: mujoco.MjSpec, cfg: SceneConfig) -> None:
     wb.add_camera(name="front", pos=list(FRONT_EYE), quat=list(xyaxes_quat(x, y)), fovy=55)
 
 
-def _robot(spec: mujoco.MjSpec, hand: HandSpec) -> None:
+def _robot(spec: mujoco.MjSpec, hand: HandSpec, pad_mu: float = PAD_FRICTION[0]) -> None:
     arm_bodies = {f"panda_link{i}" for i in range(8)} | {"panda_flange", hand.palm_body}
     for body in spec.bodies:
         if body.name in arm_bodies:
@@ -168,7 +168,7 @@ def _robot(spec: mujoco.MjSpec, hand: HandSpec) -> None:
         pad = body.add_geom(name=f"pad_{finger}", type=mujoco.mjtGeom.mjGEOM_BOX, size=[hx, hy, hz],
                             pos=list(off), quat=quat, rgba=[0.1, 0.1, 0.12, 1])
         pad.contype, pad.conaffinity = ROBOT_CONTYPE, ROBOT_CONAFF
-        pad.friction, pad.condim, pad.priority = list(PAD_FRICTION), PAD_CONDIM, 1
+        pad.friction, pad.condim, pad.priority = [pad_mu, *PAD_FRICTION[1:]], PAD_CONDIM, 1
         pad.solref = list(PAD_SOLREF)
         body.add_site(name=f"pad_{finger}", pos=list(np.asarray(off) + hx * normal), quat=quat, size=[0.002, 0, 0])
         add_contact_sensor(spec, f"contact_{finger}", f"pad_{finger}", obj_kind="geom", num=SLOTS,

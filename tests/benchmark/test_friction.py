@@ -68,3 +68,12 @@ def test_the_scene_builds_with_the_configured_no_slip_iterations(n):
 
     spec = build_spec(get_hand("xhand"), None, SceneConfig(noslip_iterations=n))
     assert spec.compile().opt.noslip_iterations == n
+
+
+def test_the_pads_take_the_configured_sliding_friction():
+    from benchmark.sim.robots import get_hand
+    from benchmark.sim.scene import build_spec
+
+    for mu in (PAD_FRICTION[0], 0.6):
+        m = build_spec(get_hand("xhand"), None, SceneConfig(pad_friction=mu)).compile()
+        assert np.allclose(m.geom("pad_thumb").friction, [mu, *PAD_FRICTION[1:]])
