@@ -161,10 +161,10 @@ PROFILES.register("demos_unseen", PROFILES.get("demos").replace(name="demos_unse
 # oracle still succeeds (collectors.base.OracleCollector: the bottle takes 5 mm in contact, the egg
 # 1 mm, the cup none); the recipe of policy-check's rows (the state mode's object offsets from the
 # tcp, temporally ensembled chunks: the best of the recipes docs/policy_check.md compares over the
-# three tasks), trained 48 epochs: policy-check at a913d46 gave cup 18/20 and egg 16/20 (15 and 8 at
-# 24 epochs), ~25 CPU-min each with the cores shared, over issue 17's 15 CPU-min (cheaper egg
-# recipes fell back: a batch of 64 at lr 1e-3 for 42 epochs 5/20, a tactile encoder half as wide
-# for 46 epochs 8/20; the bottle was not rerun: 18/20 at 20 epochs); full, no_force_control and
+# three tasks), trained 48 epochs: policy-check at a913d46 gave bottle 20/20, cup 18/20 and egg
+# 16/20 (17, 15 and 8 at 24 epochs), ~25 CPU-min each with the cores shared, over issue 17's 15
+# CPU-min (cheaper egg recipes fell back: a batch of 64 at lr 1e-3 for 42 epochs 5/20, a tactile
+# encoder half as wide for 46 epochs 8/20); full, no_force_control and
 # no_tactile on 20 held-out seeds. No camera is read, so frames are 48x64 only for the clips.
 STATE_RECIPE = {"image_shape": (48, 64), "batch_size": 32, "lr": 5e-4, "warmup_steps": 200, "num_epochs": 48,
                 "execution": "ensemble", "tactile_channels": (16, 32)}
