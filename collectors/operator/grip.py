@@ -235,7 +235,7 @@ class ClosedLoopGrip:
 
     def touch_closure(self) -> np.ndarray:
         """(5,) the closure at which each finger touching the part now first felt it (NaN for a
-        finger not touching): where it stops pressing (:func:`relaxed`)."""
+        finger not touching): where a ``Phase.meta["relax"]`` phase eases it back to."""
         return np.where(self._contact, self._c_on, np.nan)
 
     def tighten(self) -> None:
@@ -363,7 +363,7 @@ class OpenLoopGrip:
 
     def touch_closure(self) -> np.ndarray:
         """(5,) the closure at which each squeezing finger was seen to touch the part (NaN for
-        one that squeezes nothing): where it stops pressing (:func:`relaxed`)."""
+        one that squeezes nothing): where a ``Phase.meta["relax"]`` phase eases it back to."""
         return np.where(self._squeezed, self._c_touch, np.nan)
 
     def tighten(self) -> None:

@@ -170,9 +170,7 @@ class HumanOperator:
                 # letting go without opening: a finger that squeezed the part stays where it
                 # touched it and presses no more (the strap or the position servo of a finger
                 # left at its squeezed closure would push the freed part sideways)
-                touch = self.grip.touch_closure()
-                self._closure_target = np.where(np.isnan(touch), self._closure_target,
-                                                np.minimum(self._closure_target, touch))
+                self._closure_target = np.fmin(self._closure_target, self.grip.touch_closure())  # NaN: no touch
             # opening the hand off what it held: the fingers touch it until they are off
             self.letting_go = self.held and not np.any(self._grip_target > 0)
             if not np.any(self._grip_target > 0):
